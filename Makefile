@@ -1,0 +1,98 @@
+# vibd build.  `make` builds into build/; `make test` runs every test and ends
+# with a pass/fail summary; `make run` is the main job; `make bench` times the
+# own transform against FFTW.  `make SAN=1 ...` builds with ASan + UBSan into
+# build-san/.  Missing Debian packages are installed by scripts/deps.sh.
+
+SAN ?= 0
+ifeq ($(SAN),1)
+BUILD ?= build-san
+SANFLAGS = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+OPT = -O1 -g
+else
+BUILD ?= build
+SANFLAGS =
+OPT = -O2 -g
+endif
+
+CC ?= cc
+PYTHON = /usr/bin/python3
+PKGS = fftw3 sndfile libzmq jansson inih
+
+# pkg-config is asked when a recipe runs (after deps), never while parsing.
+PC_CFLAGS = $(shell pkg-config --cflags $(PKGS))
+PC_LIBS = $(shell pkg-config --libs $(PKGS))
+CMOCKA_LIBS = $(shell pkg-config --libs cmocka)
+
+CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE $(OPT) $(SANFLAGS) \
+             -MMD -MP -Ilib -Iclients $(PC_CFLAGS) $(CFLAGS)
+LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
+
+LIB_SRC = $(wildcard lib/*.c)
+LIB_OBJ = $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
+# vibctl: its main, its subcommands (vibctl_*.c) and the client helpers.
+VIBCTL_SRC = clients/vibctl.c $(wildcard clients/vibctl_*.c) $(wildcard clients/common/*.c)
+VIBCTL_OBJ = $(VIBCTL_SRC:%.c=$(BUILD)/obj/%.o)
+BENCH_SRC = $(wildcard bench/*.c)
+BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
+UNIT_SRC = $(wildcard tests/unit/test_*.c)
+UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+
+PROGS = $(BUILD)/vibctl $(BUILD)/vibbench $(BUILD)/vibdemo
+
+.PHONY: all deps deps-test test unit cross run bench clean
+all: $(BUILD)/libvib.a $(PROGS)
+
+deps:
+	@scripts/deps.sh build
+deps-test:
+	@scripts/deps.sh test
+
+$(BUILD)/obj/%.o: %.c | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -c $< -o $@
+
+$(BUILD)/libvib.a: $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/vibctl: $(VIBCTL_OBJ) $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBCTL_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
+
+$(BUILD)/vibbench: $(BENCH_OBJ) $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $(BENCH_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
+
+$(BUILD)/vibdemo: $(BUILD)/obj/tools/vibdemo.o $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvib.a $(PC_LIBS) -lm
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvib.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvib.a $(PC_LIBS) $(CMOCKA_LIBS) -lm
+
+# The unit tests (cmocka) and the cross-checks against scipy (pytest), with one
+# summary at the end.  tests/run.sh exits non-zero if anything failed.
+test: deps-test all $(UNIT_BIN)
+	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh
+
+unit: all $(UNIT_BIN)
+	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh unit
+cross: all
+	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh cross
+
+# The main job: analyse the bundled demo recording (generated on first use).
+DEMO = recordings/demo.wav
+$(DEMO): $(BUILD)/vibdemo
+	@mkdir -p $(dir $@)
+	$(BUILD)/vibdemo $@
+
+run: all $(DEMO)
+	$(BUILD)/vibctl analyze $(DEMO) --n 4096 --window hann --overlap 0.5 \
+	    --scaling asd --average linear --peaks 5 --unit g --format table
+
+bench: all
+	$(BUILD)/vibbench
+
+clean:
+	rm -rf build build-san
+
+-include $(LIB_OBJ:.o=.d) $(VIBCTL_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) \
+         $(UNIT_SRC:tests/unit/%.c=$(BUILD)/obj/tests/unit/%.d) $(BUILD)/obj/tools/vibdemo.d

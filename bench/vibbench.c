@@ -1,0 +1,3 @@
+/* PLACEHOLDER until the benchmark lands. */
+#include <stdio.h>
+int main(void) { fprintf(stderr, "vibbench: not built yet\n"); return 1; }

@@ -1,0 +1,80 @@
+/* A channel's analysis pipeline: samples -> blocks of n with overlap ->
+ * spectrum -> averaging -> peaks, with the optional FFTW self-check.
+ *
+ * Samples are pushed in chunks of any size (with a stride, so interleaved
+ * multi-channel buffers need no copy).  Each completed average is handed to a
+ * callback.  Blocks holding a NaN or an infinity are skipped and counted,
+ * never used.  Everything is allocated at create time: pushing allocates
+ * nothing.
+ */
+#ifndef VIB_ANALYZER_H
+#define VIB_ANALYZER_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "average.h"
+#include "error.h"
+#include "peaks.h"
+#include "spectrum.h"
+
+#define VIB_MAX_PEAKS 64
+
+typedef struct {
+    vib_spectrum_config spectrum;  /* n, fs, window, scaling, detrend */
+    double overlap;                /* fraction of a block shared with the next, [0, 1) */
+    vib_avg_spec average;
+    size_t peaks;                  /* how many peaks to report, <= VIB_MAX_PEAKS */
+    double peak_floor_rel;         /* peaks below this fraction of the largest value are ignored */
+    unsigned fftw_check;           /* verify one transform in K against FFTW; 0 = off */
+} vib_analyzer_config;
+
+typedef struct {
+    uint64_t samples_in;           /* all samples pushed */
+    uint64_t blocks;               /* blocks transformed */
+    uint64_t blocks_skipped_nonfinite;
+    uint64_t nonfinite_samples;    /* NaN/Inf samples seen (each counted once) */
+    uint64_t spectra;              /* results handed to the callback */
+    uint64_t dft_checked;          /* transforms verified against FFTW */
+    double dft_max_rel_err;        /* largest relative error seen by those checks */
+} vib_analyzer_stats;
+
+typedef struct {
+    const double *values;          /* lines values in the configured scaling */
+    size_t lines;
+    double df;
+    unsigned avg_count;            /* blocks in this average */
+    bool avg_done;                 /* the average reached its K (always true for none/exp) */
+    const vib_peak *peaks;
+    size_t npeaks;
+    uint64_t first_sample;         /* index of the first sample of the first block averaged */
+    uint64_t end_sample;           /* one past the last sample of the last block averaged */
+} vib_analyzer_result;
+
+/* Called with each completed result; the pointers are valid during the call. */
+typedef void (*vib_result_fn)(void *ctx, const vib_analyzer_result *res);
+
+typedef struct vib_analyzer vib_analyzer;
+
+vib_analyzer *vib_analyzer_create(const vib_analyzer_config *cfg, vib_error *err);
+void vib_analyzer_destroy(vib_analyzer *an);
+
+const vib_analyzer_config *vib_analyzer_config_of(const vib_analyzer *an);
+const vib_spectrum *vib_analyzer_spectrum(const vib_analyzer *an);
+size_t vib_analyzer_hop(const vib_analyzer *an);   /* n - round(overlap * n), >= 1 */
+
+/* Pushes count samples x[0], x[stride], ... x[(count-1)*stride]. */
+void vib_analyzer_push(vib_analyzer *an, const double *x, size_t count, size_t stride,
+                       vib_result_fn cb, void *ctx);
+
+/* Hands over the average in progress, if it holds blocks not yet reported
+ * (offline: the end of a file).  Returns true if cb was called. */
+bool vib_analyzer_flush(vib_analyzer *an, vib_result_fn cb, void *ctx);
+
+/* Restarts averaging (keeps the sample stream and counters). */
+void vib_analyzer_reset(vib_analyzer *an);
+
+void vib_analyzer_stats_get(const vib_analyzer *an, vib_analyzer_stats *out);
+
+#endif

@@ -1,0 +1,54 @@
+#!/bin/sh
+# Installs the Debian 12 packages vibd needs, and only those that are missing.
+# Usage: scripts/deps.sh build|test|all
+# Checks each need (pkg-config module, command or Python import) first, so a
+# machine that has everything runs no apt-get at all.
+set -eu
+
+want=${1:-all}
+missing=""
+
+need_pc() {     # pkg-config module, Debian package
+    pkg-config --exists "$1" 2>/dev/null || missing="$missing $2"
+}
+need_cmd() {    # command, Debian package
+    command -v "$1" >/dev/null 2>&1 || missing="$missing $2"
+}
+need_py() {     # module for /usr/bin/python3, Debian package
+    /usr/bin/python3 -c "import $1" >/dev/null 2>&1 || missing="$missing $2"
+}
+
+need_cmd cc build-essential
+need_cmd make build-essential
+need_cmd pkg-config pkg-config
+need_pc fftw3 libfftw3-dev
+need_pc sndfile libsndfile1-dev
+need_pc libzmq libzmq3-dev
+need_pc jansson libjansson-dev
+need_pc inih libinih-dev
+if [ "$want" = test ] || [ "$want" = all ]; then
+    need_pc cmocka libcmocka-dev
+    need_cmd /usr/bin/python3 python3
+    need_py numpy python3-numpy
+    need_py scipy python3-scipy
+    need_py zmq python3-zmq
+    need_py pytest python3-pytest
+    need_cmd sox sox
+fi
+
+# pkg-config itself may be missing, which makes every module look missing:
+# de-duplicate so each package is named once.
+missing=$(printf '%s\n' $missing | sort -u | tr '\n' ' ')
+[ -n "${missing% }" ] || exit 0
+
+echo "deps: installing missing Debian packages:$missing" >&2
+if [ "$(id -u)" != 0 ]; then
+    SUDO=sudo
+else
+    SUDO=
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq >&2
+# shellcheck disable=SC2086
+$SUDO apt-get install -y -qq --no-install-recommends $missing >&2
+echo "deps: done" >&2

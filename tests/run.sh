@@ -1,0 +1,63 @@
+#!/bin/sh
+# Runs the unit tests (every build/tests/test_* binary, cmocka) and the
+# cross-checks (tests/cross, pytest under Debian's python3), then prints one
+# summary: "N passed, N failed".  Exit status 0 only if nothing failed.
+# Usage: tests/run.sh [unit|cross]   (default: both)
+set -u
+BUILD=${BUILD:-build}
+PYTHON=${PYTHON:-/usr/bin/python3}
+what=${1:-all}
+passed=0
+failed=0
+failed_names=""
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+
+count() {  # pattern file -> sum of the numbers captured
+    sed -n "$1" "$2" | awk '{s += $1} END {print s + 0}'
+}
+
+if [ "$what" != cross ]; then
+    for t in "$BUILD"/tests/test_*; do
+        [ -x "$t" ] || continue
+        name=$(basename "$t")
+        echo "== $name"
+        "$t" >"$log" 2>&1
+        rc=$?
+        cat "$log"
+        p=$(count 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log")
+        f=$(count 's/^\[  FAILED  \] \([0-9]*\) test.*/\1/p' "$log")
+        if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
+            f=1   # crashed or exited non-zero without a cmocka summary
+        fi
+        passed=$((passed + p))
+        failed=$((failed + f))
+        [ "$f" -eq 0 ] || failed_names="$failed_names $name"
+    done
+fi
+
+if [ "$what" != unit ]; then
+    echo "== cross-checks (pytest)"
+    VIB_BUILD="$BUILD" "$PYTHON" -m pytest -q -rfE tests/cross >"$log" 2>&1
+    rc=$?
+    cat "$log"
+    last=$(grep -E '(passed|failed|error|no tests ran)' "$log" | tail -n 1)
+    p=$(echo "$last" | grep -oE '[0-9]+ passed' | cut -d' ' -f1)
+    f=$(echo "$last" | grep -oE '[0-9]+ failed' | cut -d' ' -f1)
+    e=$(echo "$last" | grep -oE '[0-9]+ errors?' | cut -d' ' -f1)
+    p=${p:-0}; f=${f:-0}; e=${e:-0}
+    f=$((f + e))
+    if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
+        f=1   # pytest failed to run, or ran no test (exit 5)
+    fi
+    passed=$((passed + p))
+    failed=$((failed + f))
+    [ "$f" -eq 0 ] || failed_names="$failed_names cross-checks"
+fi
+
+echo
+if [ "$failed" -ne 0 ]; then
+    echo "FAILED:$failed_names"
+fi
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
