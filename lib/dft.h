@@ -23,6 +23,12 @@ typedef struct vib_dft vib_dft;
 
 /* NULL on failure (n < 2, n > VIB_DFT_MAX_N, out of memory), with err filled. */
 vib_dft *vib_dft_create(size_t n, vib_error *err);
+
+/* Flags for vib_dft_create_ex.  VIB_DFT_PORTABLE forces the baseline-ISA code
+ * path even where the AVX2 one could run (both give the same numbers to
+ * rounding; tests exercise each). */
+#define VIB_DFT_PORTABLE 1u
+vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err);
 void vib_dft_destroy(vib_dft *plan);
 
 size_t vib_dft_size(const vib_dft *plan);

@@ -1,0 +1,156 @@
+#include "common/soundfile_input.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <sndfile.h>
+
+struct vibc_sound {
+    SNDFILE *sf;
+    char path[4096];
+    vibc_sound_info info;
+    uint64_t frames_read;
+};
+
+static bool is_integer_pcm(int format)
+{
+    switch (format & SF_FORMAT_SUBMASK) {
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_PCM_16:
+    case SF_FORMAT_PCM_24:
+    case SF_FORMAT_PCM_32:
+        return true;
+    default:
+        return false;
+    }
+}
+
+/* libsndfile clamps the data length of a truncated file to what is there and
+ * only notes it in its log, e.g. "data : 40000 (should be 19978)". */
+static bool header_claims_more(SNDFILE *sf)
+{
+    char log[16384] = "";
+    sf_command(sf, SFC_GET_LOG_INFO, log, sizeof log);
+    char *save = NULL;
+    for (char *line = strtok_r(log, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        bool data_chunk = !strncmp(line, "data", 4) || !strncmp(line, "SSND", 4);
+        if (data_chunk && strstr(line, "should be"))
+            return true;
+    }
+    return false;
+}
+
+static void format_name(int format, char *out, size_t len)
+{
+    SF_FORMAT_INFO major = {.format = format & SF_FORMAT_TYPEMASK};
+    SF_FORMAT_INFO sub = {.format = format & SF_FORMAT_SUBMASK};
+    bool ok_major = sf_command(NULL, SFC_GET_FORMAT_INFO, &major, sizeof major) == 0;
+    bool ok_sub = sf_command(NULL, SFC_GET_FORMAT_INFO, &sub, sizeof sub) == 0;
+    snprintf(out, len, "%s, %s", ok_major ? major.name : "?", ok_sub ? sub.name : "?");
+}
+
+static SNDFILE *open_quietly(const char *path, SF_INFO *info, bool quiet)
+{
+    int saved = -1;
+    if (quiet) {
+        fflush(stderr);
+        int devnull = open("/dev/null", O_WRONLY);
+        if (devnull >= 0) {
+            saved = dup(STDERR_FILENO);
+            dup2(devnull, STDERR_FILENO);
+            close(devnull);
+        }
+    }
+    SNDFILE *sf = sf_open(path, SFM_READ, info);
+    if (saved >= 0) {
+        dup2(saved, STDERR_FILENO);
+        close(saved);
+    }
+    return sf;
+}
+
+vibc_sound *vibc_sound_open(const char *path, bool counts, bool quiet, vib_error *err)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        vib_fail(err, VIB_EINVAL, "%s: %s", path, strerror(errno));
+        return NULL;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        vib_fail(err, VIB_EINVAL, "%s: not a regular file", path);
+        return NULL;
+    }
+    if (access(path, R_OK) != 0) {
+        vib_fail(err, VIB_EINVAL, "%s: %s", path, strerror(errno));
+        return NULL;
+    }
+    SF_INFO sfi = {0};
+    SNDFILE *sf = open_quietly(path, &sfi, quiet);
+    if (!sf) {
+        vib_fail(err, VIB_EDATA, "%s: not a sound file libsndfile can read (%s)", path,
+                 sf_strerror(NULL));
+        return NULL;
+    }
+    vibc_sound *snd = calloc(1, sizeof *snd);
+    if (!snd) {
+        sf_close(sf);
+        vib_fail(err, VIB_ENOMEM, "%s: out of memory", path);
+        return NULL;
+    }
+    snd->sf = sf;
+    snprintf(snd->path, sizeof snd->path, "%s", path);
+    snd->info.fs = sfi.samplerate;
+    snd->info.channels = sfi.channels > 0 ? (unsigned)sfi.channels : 0;
+    snd->info.frames = sfi.frames > 0 ? (uint64_t)sfi.frames : 0;
+    snd->info.integer = is_integer_pcm(sfi.format);
+    format_name(sfi.format, snd->info.format, sizeof snd->info.format);
+
+    char problem[160] = "";
+    if (sfi.samplerate <= 0)
+        snprintf(problem, sizeof problem, "no valid sample rate (%d)", sfi.samplerate);
+    else if (sfi.channels <= 0)
+        snprintf(problem, sizeof problem, "no channels");
+    else if (header_claims_more(sf))
+        snprintf(problem, sizeof problem,
+                 "truncated: its header announces more data than the file holds");
+    else if (counts && !snd->info.integer)
+        snprintf(problem, sizeof problem, "--counts needs integer PCM samples, not %s",
+                 snd->info.format);
+    if (problem[0]) {
+        vib_fail(err, VIB_EDATA, "%s: %s", path, problem);
+        vibc_sound_close(snd);
+        return NULL;
+    }
+    sf_command(sf, SFC_SET_NORM_DOUBLE, NULL, counts ? SF_FALSE : SF_TRUE);
+    return snd;
+}
+
+void vibc_sound_close(vibc_sound *snd)
+{
+    if (!snd)
+        return;
+    sf_close(snd->sf);
+    free(snd);
+}
+
+const vibc_sound_info *vibc_sound_info_of(const vibc_sound *snd) { return &snd->info; }
+
+long vibc_sound_read(vibc_sound *snd, double *buf, size_t max_frames, vib_error *err)
+{
+    sf_count_t got = sf_readf_double(snd->sf, buf, (sf_count_t)max_frames);
+    if (got < 0 || sf_error(snd->sf) != SF_ERR_NO_ERROR)
+        return vib_fail(err, VIB_EDATA, "%s: read error at frame %llu: %s", snd->path,
+                        (unsigned long long)snd->frames_read, sf_strerror(snd->sf));
+    snd->frames_read += (uint64_t)got;
+    if (got == 0 && snd->frames_read < snd->info.frames)
+        return vib_fail(err, VIB_EDATA, "%s: truncated: the data end at frame %llu of %llu",
+                        snd->path, (unsigned long long)snd->frames_read,
+                        (unsigned long long)snd->info.frames);
+    return (long)got;
+}
