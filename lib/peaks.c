@@ -27,6 +27,8 @@
 #define COARSE_PER_BIN 4            /* for the main-lobe width and sidelobe envelope */
 #define ENV_BINS 24                 /* sidelobe envelope tabulated this far, 1/d beyond */
 #define SIDELOBE_MARGIN 1.5         /* a candidate this close to leakage is leakage */
+#define LOBE_REJECT_MAX 6.0         /* windows without a near null (exponential): beyond
+                                       this the leakage test alone decides */
 
 typedef struct {
     size_t k;
@@ -268,7 +270,8 @@ size_t vib_peaks_find(const vib_peak_finder *pf, const double *values, size_t li
             /* A bigger peak at b also shows at its image -b. */
             double direct = circle_distance(bin, out[p].bin, (double)n);
             double image = circle_distance(bin, -out[p].bin, (double)n);
-            if (direct < pf->lobe || image < pf->lobe)
+            double lobe = fmin(pf->lobe, LOBE_REJECT_MAX);
+            if (direct < lobe || image < lobe)
                 reject = true;   /* on the slope of a bigger peak's main lobe */
             else
                 reject = mk <= SIDELOBE_MARGIN * peak_magnitude(pf, &out[p]) *

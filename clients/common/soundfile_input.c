@@ -93,8 +93,12 @@ vibc_sound *vibc_sound_open(const char *path, bool counts, bool quiet, vib_error
     SF_INFO sfi = {0};
     SNDFILE *sf = open_quietly(path, &sfi, quiet);
     if (!sf) {
-        vib_fail(err, VIB_EDATA, "%s: not a sound file libsndfile can read (%s)", path,
-                 sf_strerror(NULL));
+        /* The file was just found regular and readable: libsndfile's "does not
+         * exist" (its reaction to a probe that read garbage) would mislead. */
+        const char *why = sf_strerror(NULL);
+        if (strstr(why, "does not exist"))
+            why = "unrecognised or damaged data";
+        vib_fail(err, VIB_EDATA, "%s: not a sound file libsndfile can read (%s)", path, why);
         return NULL;
     }
     vibc_sound *snd = calloc(1, sizeof *snd);

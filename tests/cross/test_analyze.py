@@ -304,7 +304,8 @@ def test_nan_blocks_skipped_and_counted(tmp_path):
     # 896, 2000 and 2001 in those at 1792 and 1920.
     assert d["nonfinite_samples"] == 3 and d["blocks_skipped_nonfinite"] == 4
     assert d["blocks_analysed"] == 20 - 4 and out["average"]["count"] == 16
-    blocks = segments(x.astype(np.float32).astype(np.float64), fs, n)
+    with np.errstate(invalid="ignore"):  # the reference's own NaN blocks
+        blocks = segments(x.astype(np.float32).astype(np.float64), fs, n)
     good = np.all(np.isfinite(blocks), axis=0)
     assert good.sum() == 16
     assert_rel_close(out["values"], blocks[:, good].mean(axis=1))

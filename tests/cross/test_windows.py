@@ -207,7 +207,7 @@ PUBLISHED = [
 
 
 def test_published_values():
-    n = 1024
+    n = 4096  # the size docs/windows.md tabulates
     ours = {o["name"]: o for o in props(ALL_DEFAULT, n)}
     bad = [(w, k, ours[w][k], v) for w, k, v, tol in PUBLISHED if abs(ours[w][k] - v) > tol]
     assert not bad, bad
