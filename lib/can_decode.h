@@ -69,8 +69,8 @@ typedef struct {
 void vib_can_mapping_init(vib_can_mapping *m);
 
 /* Checks m; the message names the key and value at fault, e.g.
- * "offset = 1, samples = 31, format = i16le end at byte 63, past the 8 bytes of
- * a classic frame (frame = classic)".  On success *bytes (if not NULL) is the
+ * "offset = 1, samples = 31, format = i16le: the samples end at byte 63, past
+ * the 8 bytes of a classic frame (frame = classic)".  On success *bytes (if not NULL) is the
  * frame length the mapping needs and *resolved (if not NULL) the frame type
  * with AUTO resolved. */
 int vib_can_mapping_validate(const vib_can_mapping *m, unsigned *bytes,
