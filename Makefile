@@ -86,7 +86,7 @@ $(DEMO): $(BUILD)/vibdemo
 
 run: all $(DEMO)
 	$(BUILD)/vibctl analyze $(DEMO) --n 4096 --window hann --overlap 0.5 \
-	    --scaling asd --average linear --peaks 5 --unit g --format table
+	    --scaling amplitude --average linear --peaks 5 --unit g,g,kN --format table
 
 bench: all
 	$(BUILD)/vibbench

@@ -197,6 +197,7 @@ static void test_nonfinite_blocks_skipped_and_counted(void **state)
     x[100] = NAN;       /* in the blocks starting at 80 and 96 */
     x[300] = INFINITY;  /* 272 and 288 */
     x[301] = -INFINITY; /* the same two */
+    x[400] = NAN;       /* the first sample of the block at 400, the last of 384's */
     x[M - 1] = NAN;     /* the last block only */
     vib_analyzer_config cfg = config(32, 0.5, VIB_AVG_NONE, 0);
     vib_analyzer *an = make(&cfg), *ref = make(&cfg);
@@ -205,16 +206,16 @@ static void test_nonfinite_blocks_skipped_and_counted(void **state)
     vib_analyzer_push(ref, clean, M, 1, collect, b);
     vib_analyzer_stats st;
     vib_analyzer_stats_get(an, &st);
-    assert_int_equal(st.nonfinite_samples, 4);
-    assert_int_equal(st.blocks_skipped_nonfinite, 5);
-    assert_int_equal(st.blocks, 35);
-    assert_int_equal(a->count, 35);
+    assert_int_equal(st.nonfinite_samples, 5);
+    assert_int_equal(st.blocks_skipped_nonfinite, 7);
+    assert_int_equal(st.blocks, 33);
+    assert_int_equal(a->count, 33);
     /* The blocks kept are exactly the clean ones, untouched. */
-    static const uint64_t skipped[] = {80, 96, 272, 288, M - 32};
+    static const uint64_t skipped[] = {80, 96, 272, 288, 384, 400, M - 32};
     size_t j = 0;
     for (size_t i = 0; i < b->count; i++) {
         bool skip = false;
-        for (size_t s = 0; s < 5; s++)
+        for (size_t s = 0; s < sizeof skipped / sizeof skipped[0]; s++)
             skip |= b->first[i] == skipped[s];
         if (skip)
             continue;
@@ -224,7 +225,7 @@ static void test_nonfinite_blocks_skipped_and_counted(void **state)
             assert_true(isfinite(a->values[j][k]));
         j++;
     }
-    assert_int_equal(j, 35);
+    assert_int_equal(j, 33);
     free(a);
     free(b);
     vib_analyzer_destroy(an);
