@@ -40,6 +40,8 @@ UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 PROGS = $(BUILD)/vibctl $(BUILD)/vibbench $(BUILD)/vibdemo
 
 .PHONY: all deps deps-test test unit cross run bench clean
+# Keep test objects: they are intermediate files make would otherwise delete.
+.SECONDARY:
 all: $(BUILD)/libvib.a $(PROGS)
 
 deps:

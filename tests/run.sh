@@ -9,6 +9,7 @@ PYTHON=${PYTHON:-/usr/bin/python3}
 what=${1:-all}
 passed=0
 failed=0
+skipped=0
 failed_names=""
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
@@ -45,6 +46,8 @@ if [ "$what" != unit ]; then
     p=$(echo "$last" | grep -oE '[0-9]+ passed' | cut -d' ' -f1)
     f=$(echo "$last" | grep -oE '[0-9]+ failed' | cut -d' ' -f1)
     e=$(echo "$last" | grep -oE '[0-9]+ errors?' | cut -d' ' -f1)
+    s=$(echo "$last" | grep -oE '[0-9]+ skipped' | cut -d' ' -f1)
+    skipped=$((skipped + ${s:-0}))
     p=${p:-0}; f=${f:-0}; e=${e:-0}
     f=$((f + e))
     if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
@@ -59,5 +62,9 @@ echo
 if [ "$failed" -ne 0 ]; then
     echo "FAILED:$failed_names"
 fi
-echo "$passed passed, $failed failed"
+if [ "$skipped" -ne 0 ]; then
+    echo "$passed passed, $failed failed, $skipped skipped"
+else
+    echo "$passed passed, $failed failed"
+fi
 [ "$failed" -eq 0 ]
