@@ -24,7 +24,7 @@ PC_LIBS = $(shell pkg-config --libs $(PKGS))
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka)
 
 CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE $(OPT) $(SANFLAGS) \
-             -MMD -MP -Ilib -Iclients $(PC_CFLAGS) $(CFLAGS)
+             -MMD -MP -Ilib -Idaemon -Iclients $(PC_CFLAGS) $(CFLAGS)
 LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
 
 LIB_SRC = $(wildcard lib/*.c)
@@ -32,12 +32,15 @@ LIB_OBJ = $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 # vibctl: its main, its subcommands (vibctl_*.c) and the client helpers.
 VIBCTL_SRC = clients/vibctl.c $(wildcard clients/vibctl_*.c) $(wildcard clients/common/*.c)
 VIBCTL_OBJ = $(VIBCTL_SRC:%.c=$(BUILD)/obj/%.o)
+# The daemon: everything but its main goes into libvibd.a, which unit tests link.
+DAEMON_SRC = $(filter-out daemon/main.c,$(wildcard daemon/*.c))
+DAEMON_OBJ = $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
 BENCH_SRC = $(wildcard bench/*.c)
 BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
 UNIT_SRC = $(wildcard tests/unit/test_*.c)
 UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
-PROGS = $(BUILD)/vibctl $(BUILD)/vibbench $(BUILD)/vibdemo
+PROGS = $(BUILD)/vibctl $(BUILD)/vibbench $(BUILD)/vibdemo $(if $(wildcard daemon/main.c),$(BUILD)/vibd)
 
 .PHONY: all deps deps-test test unit cross run bench clean
 # Keep test objects: they are intermediate files make would otherwise delete.
@@ -57,6 +60,14 @@ $(BUILD)/libvib.a: $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
+$(BUILD)/libvibd.a: $(DAEMON_OBJ)
+	@mkdir -p $(dir $@)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/vibd: $(BUILD)/obj/daemon/main.o $(BUILD)/libvibd.a $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvib.a $(PC_LIBS) -lm
+
 $(BUILD)/vibctl: $(VIBCTL_OBJ) $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBCTL_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
 
@@ -66,9 +77,9 @@ $(BUILD)/vibbench: $(BENCH_OBJ) $(BUILD)/libvib.a
 $(BUILD)/vibdemo: $(BUILD)/obj/tools/vibdemo.o $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvib.a $(PC_LIBS) -lm
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvib.a
+$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvibd.a $(BUILD)/libvib.a
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvib.a $(PC_LIBS) $(CMOCKA_LIBS) -lm
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvib.a $(PC_LIBS) $(CMOCKA_LIBS) -lm
 
 # The unit tests (cmocka) and the cross-checks against scipy (pytest), with one
 # summary at the end.  tests/run.sh exits non-zero if anything failed.
@@ -96,5 +107,5 @@ bench: all
 clean:
 	rm -rf build build-san
 
--include $(LIB_OBJ:.o=.d) $(VIBCTL_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) \
+-include $(LIB_OBJ:.o=.d) $(DAEMON_OBJ:.o=.d) $(BUILD)/obj/daemon/main.d $(VIBCTL_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) \
          $(UNIT_SRC:tests/unit/%.c=$(BUILD)/obj/tests/unit/%.d) $(BUILD)/obj/tools/vibdemo.d

@@ -1,6 +1,7 @@
 #!/bin/sh
 # Runs the unit tests (every build/tests/test_* binary, cmocka) and the
-# cross-checks (tests/cross, pytest under Debian's python3), then prints one
+# cross-checks and integration tests (tests/cross, tests/integration: pytest
+# under Debian's python3), then prints one
 # summary: "N passed, N failed".  Exit status 0 only if nothing failed.
 # Usage: tests/run.sh [unit|cross]   (default: both)
 set -u
@@ -38,8 +39,8 @@ if [ "$what" != cross ]; then
 fi
 
 if [ "$what" != unit ]; then
-    echo "== cross-checks (pytest)"
-    VIB_BUILD="$BUILD" "$PYTHON" -m pytest -q -rfE tests/cross >"$log" 2>&1
+    echo "== cross-checks and integration tests (pytest)"
+    VIB_BUILD="$BUILD" "$PYTHON" -m pytest -q -rfE tests/cross tests/integration >"$log" 2>&1
     rc=$?
     cat "$log"
     last=$(grep -E '(passed|failed|error|no tests ran)' "$log" | tail -n 1)
