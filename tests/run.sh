@@ -40,7 +40,12 @@ fi
 
 if [ "$what" != unit ]; then
     echo "== cross-checks and integration tests (pytest)"
-    VIB_BUILD="$BUILD" "$PYTHON" -m pytest -q -rfE tests/cross tests/integration >"$log" 2>&1
+    dirs=""
+    for d in tests/cross tests/integration; do
+        [ -d "$d" ] && dirs="$dirs $d"
+    done
+    # shellcheck disable=SC2086
+    VIB_BUILD="$BUILD" "$PYTHON" -m pytest -q -rfE $dirs >"$log" 2>&1
     rc=$?
     cat "$log"
     last=$(grep -E '(passed|failed|error|no tests ran)' "$log" | tail -n 1)
