@@ -1,0 +1,342 @@
+/* The spectrum message: a header encoded to the exact bytes written out
+ * below, decoded back, filled from a real analyzer result (values worked out
+ * by hand for hann, n = 8), the float32 payload's bytes, the topic, decoding
+ * errors, and random bytes through the decoder. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "spectrum_msg.h"
+
+static const char expected[] =
+    "{\"type\":\"spectrum\",\"channel\":\"accel_x\",\"seq\":3,\"t_start\":0.10000000000000001,"
+    "\"t_end\":101.0,\"fs\":1024.0,\"n\":512,\"lines\":257,\"df\":2.0,\"window\":\"hann\","
+    "\"enbw_hz\":3.0,\"scaling\":\"psd\",\"unit\":\"g^2/Hz\",\"channel_unit\":\"g\","
+    "\"detrend\":\"none\",\"overlap\":0.5,"
+    "\"average\":{\"mode\":\"linear\",\"spec\":\"linear:8\",\"count\":8,\"done\":true},"
+    "\"peaks\":[{\"freq_hz\":100.25,\"value\":0.5},{\"freq_hz\":300.0,\"value\":null}],"
+    "\"diagnostics\":{\"dft_check\":{\"checked\":2,\"max_rel_err\":null}},\"dtype\":\"f32le\"}";
+
+static vib_spectrum_header sample_header(void)
+{
+    vib_spectrum_header h = {
+        .channel = "accel_x", .seq = 3, .t_start = 0.1, .t_end = 101.0, .fs = 1024, .n = 512,
+        .lines = 257, .df = 2, .window = {.kind = VIB_WINDOW_HANN}, .enbw_hz = 3,
+        .scaling = VIB_SCALING_PSD, .unit = "g^2/Hz", .channel_unit = "g",
+        .detrend = VIB_DETREND_NONE, .overlap = 0.5, .average = {VIB_AVG_LINEAR, 8},
+        .avg_count = 8, .avg_done = true, .npeaks = 2,
+        .peaks = {{100.25, 0.5, 50.125}, {300, NAN, 150}}, .dft_checked = 2,
+        .dft_max_rel_err = NAN,
+    };
+    return h;
+}
+
+static void test_encode_exact_bytes(void **state)
+{
+    (void)state;
+    vib_spectrum_header h = sample_header();
+    vib_error err = {0};
+    size_t len = 0;
+    char *s = vib_spectrum_header_encode_alloc(&h, NULL, &len, &err);
+    assert_non_null(s);
+    assert_string_equal(s, expected);
+    assert_int_equal(len, strlen(expected));
+    free(s);
+
+    /* Into a caller buffer: too small says how much is needed; exact fits. */
+    char buf[sizeof expected];
+    assert_int_equal(vib_spectrum_header_encode(&h, NULL, buf, 100, &len, &err), VIB_ERANGE);
+    assert_int_equal(len, sizeof expected - 1);
+    assert_int_equal(vib_spectrum_header_encode(&h, NULL, buf, sizeof expected - 1, &len, &err),
+                     VIB_OK);
+    assert_memory_equal(buf, expected, sizeof expected - 1);
+}
+
+static void test_encode_extra_diagnostics(void **state)
+{
+    (void)state;
+    vib_spectrum_header h = sample_header();
+    h.npeaks = 0;
+    h.dft_max_rel_err = 1.5e-15;
+    json_t *extra = json_pack("{s:{s:s}, s:s}", "aliasing", "risk", "none", "dft_check", "x");
+    vib_error err = {0};
+    char *s = vib_spectrum_header_encode_alloc(&h, extra, NULL, &err);
+    assert_non_null(s);
+    /* dft_check comes from h, not from the extra object; 1.5e-15 at 17 digits (Python: "%.17g" % 1.5e-15). */
+    assert_non_null(strstr(s, "\"peaks\":[],\"diagnostics\":{\"dft_check\":{\"checked\":2,"
+                              "\"max_rel_err\":1.4999999999999999e-15},"
+                              "\"aliasing\":{\"risk\":\"none\"}},\"dtype\":\"f32le\"}"));
+    free(s);
+    json_decref(extra);
+    json_t *arr = json_array();
+    assert_null(vib_spectrum_header_encode_alloc(&h, arr, NULL, &err));
+    assert_string_equal(err.msg, "diagnostics: expected an object, got an array");
+    json_decref(arr);
+}
+
+static void test_decode_round_trip(void **state)
+{
+    (void)state;
+    vib_spectrum_header h;
+    json_t *diag = NULL;
+    vib_error err = {0};
+    assert_int_equal(vib_spectrum_header_decode(expected, strlen(expected), &h, &diag, &err),
+                     VIB_OK);
+    assert_string_equal(h.channel, "accel_x");
+    assert_int_equal(h.seq, 3);
+    assert_true(h.t_start == 0.1 && h.t_end == 101.0 && h.fs == 1024 && h.df == 2);
+    assert_int_equal(h.n, 512);
+    assert_int_equal(h.lines, 257);
+    assert_int_equal(h.window.kind, VIB_WINDOW_HANN);
+    assert_false(h.window.symmetric);
+    assert_true(h.enbw_hz == 3);
+    assert_int_equal(h.scaling, VIB_SCALING_PSD);
+    assert_string_equal(h.unit, "g^2/Hz");
+    assert_string_equal(h.channel_unit, "g");
+    assert_int_equal(h.detrend, VIB_DETREND_NONE);
+    assert_true(h.overlap == 0.5);
+    assert_int_equal(h.average.mode, VIB_AVG_LINEAR);
+    assert_int_equal(h.average.k, 8);
+    assert_int_equal(h.avg_count, 8);
+    assert_true(h.avg_done);
+    assert_int_equal(h.npeaks, 2);
+    assert_true(h.peaks[0].freq_hz == 100.25 && h.peaks[0].value == 0.5);
+    assert_true(h.peaks[0].bin == 50.125);
+    assert_true(h.peaks[1].freq_hz == 300 && isnan(h.peaks[1].value));
+    assert_int_equal(h.dft_checked, 2);
+    assert_true(isnan(h.dft_max_rel_err));
+    assert_non_null(diag);
+    assert_true(json_is_object(json_object_get(diag, "dft_check")));
+    /* Encoding what was decoded gives the same bytes again. */
+    char *again = vib_spectrum_header_encode_alloc(&h, diag, NULL, &err);
+    assert_non_null(again);
+    assert_string_equal(again, expected);
+    free(again);
+    json_decref(diag);
+}
+
+static char edited[4096];
+/* expected with the first from replaced by to. */
+static const char *with(const char *from, const char *to)
+{
+    const char *at = strstr(expected, from);
+    assert_non_null(at);
+    snprintf(edited, sizeof edited, "%.*s%s%s", (int)(at - expected), expected, to,
+             at + strlen(from));
+    return edited;
+}
+
+static void expect_decode_fail(const char *json, const char *msg)
+{
+    vib_spectrum_header h;
+    vib_error err = {0};
+    int rc = vib_spectrum_header_decode(json, strlen(json), &h, NULL, &err);
+    if (rc == VIB_OK || strcmp(err.msg, msg) != 0)
+        fail_msg("rc %d\n  got  '%s'\n  want '%s'", rc, err.msg, msg);
+}
+
+static void test_decode_errors(void **state)
+{
+    (void)state;
+    expect_decode_fail(with("\"type\":\"spectrum\"", "\"type\":\"alert\""),
+                       "spectrum header: type = 'alert': expected 'spectrum'");
+    expect_decode_fail(with("\"lines\":257,", ""), "spectrum header: missing 'lines'");
+    expect_decode_fail(with("\"lines\":257", "\"lines\":256"),
+                       "spectrum header: n = 512, lines = 256: lines must be n/2 + 1 and n >= 2");
+    expect_decode_fail(with("\"n\":512", "\"n\":\"512\""),
+                       "spectrum header: n: expected an integer, got a string");
+    expect_decode_fail(with("\"seq\":3", "\"seq\":-3"),
+                       "spectrum header: seq = -3: must be from 0 to 9223372036854775807");
+    expect_decode_fail(with("\"fs\":1024.0", "\"fs\":-1"),
+                       "spectrum header: fs = -1: must be a positive finite number");
+    expect_decode_fail(with("\"fs\":1024.0", "\"fs\":null"),
+                       "spectrum header: fs = nan: must be a positive finite number");
+    expect_decode_fail(with("\"window\":\"hann\"", "\"window\":\"hanning\""),
+                       "unknown window 'hanning' (known: rectangular, boxcar, hann, hamming, "
+                       "blackman, blackmanharris, nuttall, flattop, hft95, exponential, force)");
+    expect_decode_fail(with("\"peaks\":[", "\"peaks\":{\"a\":[]},\"x\":["),
+                       "spectrum header: peaks: expected an array, got an object");
+    expect_decode_fail(with("{\"freq_hz\":100.25,", "[1],{\"freq_hz\":100.25,"),
+                       "spectrum header: peaks[0]: expected an object, got an array");
+    expect_decode_fail(with("\"freq_hz\":100.25", "\"freq_hz\":true"),
+                       "spectrum header: freq_hz: expected a number or null, got a boolean");
+    expect_decode_fail(with("\"done\":true", "\"done\":1"),
+                       "spectrum header: average.done: expected a boolean, got an integer");
+    expect_decode_fail(with("\"spec\":\"linear:8\"", "\"spec\":\"exp:8\""),
+                       "spectrum header: average.spec 'exp:8' disagrees with average.mode 'linear'");
+    expect_decode_fail(with("\"dtype\":\"f32le\"", "\"dtype\":\"f64le\""),
+                       "spectrum header: dtype = 'f64le': expected 'f32le'");
+    expect_decode_fail(with("\"diagnostics\":{\"dft_check\"", "\"diagnostics\":{\"dft\""),
+                       "spectrum header: missing 'diagnostics.dft_check'");
+    expect_decode_fail(with("\"channel\":\"accel_x\"", "\"channel\":\"a/x\""),
+                       "channel = 'a/x': '/' is not allowed in a channel name (it is a topic level)");
+    expect_decode_fail("[]", "spectrum header: expected a JSON object, got an array");
+    char peaks[2048] = "\"peaks\":[";
+    for (int i = 0; i < 65; i++)
+        strcat(peaks, i ? ",{\"freq_hz\":1,\"value\":1}" : "{\"freq_hz\":1,\"value\":1}");
+    strcat(peaks, "],\"x\":[");
+    expect_decode_fail(with("\"peaks\":[", peaks), "spectrum header: 65 peaks: at most 64");
+}
+
+/* A real analyzer: hann, n = 8, fs = 8 Hz, psd, linear:2, no overlap.  By
+ * hand: periodic hann of 8 has S1 = 4 and S2 = 3, so NENBW = 8*3/16 = 1.5
+ * bins = 1.5 Hz; lines = 5, df = 1 Hz; the first average covers samples 0..15. */
+typedef struct {
+    vib_analyzer *an;
+    vib_spectrum_header h;
+    int calls;
+    int rc;
+} capture;
+
+static void on_result(void *ctx, const vib_analyzer_result *res)
+{
+    capture *c = ctx;
+    vib_error err = {0};
+    if (c->calls++ == 0)
+        c->rc = vib_spectrum_header_from_result(&c->h, c->an, res, "hub_z", "m/s^2", 7, 1000.0,
+                                                &err);
+}
+
+static void test_from_analyzer_result(void **state)
+{
+    (void)state;
+    vib_analyzer_config cfg = {
+        .spectrum = {.n = 8, .fs = 8.0, .window = {.kind = VIB_WINDOW_HANN},
+                     .scaling = VIB_SCALING_PSD, .detrend = VIB_DETREND_NONE},
+        .overlap = 0.0, .average = {VIB_AVG_LINEAR, 2}, .peaks = 2, .fftw_check = 0,
+    };
+    vib_error err = {0};
+    capture c = {.an = vib_analyzer_create(&cfg, &err)};
+    assert_non_null(c.an);
+    double x[16];
+    for (int i = 0; i < 16; i++)
+        x[i] = cos(2 * M_PI * 2.0 * i / 8.0);   /* 2 Hz, on a line */
+    vib_analyzer_push(c.an, x, 16, 1, on_result, &c);
+    assert_int_equal(c.calls, 1);
+    assert_int_equal(c.rc, VIB_OK);
+    const vib_spectrum_header *h = &c.h;
+    assert_string_equal(h->channel, "hub_z");
+    assert_int_equal(h->seq, 7);
+    assert_true(h->t_start == 1000.0 && h->t_end == 1002.0);
+    assert_true(h->fs == 8.0 && h->df == 1.0);
+    assert_int_equal(h->n, 8);
+    assert_int_equal(h->lines, 5);
+    assert_float_equal(h->enbw_hz, 1.5, 1e-12);
+    assert_string_equal(h->unit, "(m/s^2)^2/Hz");
+    assert_string_equal(h->channel_unit, "m/s^2");
+    assert_int_equal(h->avg_count, 2);
+    assert_true(h->avg_done);
+    assert_true(h->npeaks >= 1);
+    assert_float_equal(h->peaks[0].freq_hz, 2.0, 1e-9);
+    assert_int_equal(h->dft_checked, 0);
+    assert_true(isnan(h->dft_max_rel_err));
+    char *s = vib_spectrum_header_encode_alloc(h, NULL, NULL, &err);
+    assert_non_null(s);
+    assert_non_null(strstr(s, "\"t_start\":1000.0,\"t_end\":1002.0,\"fs\":8.0,\"n\":8,"
+                              "\"lines\":5,\"df\":1.0,\"window\":\"hann\",\"enbw_hz\":1.5"));
+    free(s);
+    vib_analyzer_destroy(c.an);
+}
+
+static void test_payload_and_topic(void **state)
+{
+    (void)state;
+    const double v[] = {1.0, -2.5, 1e300, -1e300, 0.1};
+    /* 1.0f, -2.5f, +Inf, -Inf, 0.1f = 0x3DCCCCCD */
+    static const unsigned char want[] = {0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x20, 0xC0,
+                                         0x00, 0x00, 0x80, 0x7F, 0x00, 0x00, 0x80, 0xFF,
+                                         0xCD, 0xCC, 0xCC, 0x3D};
+    unsigned char out[20];
+    vib_error err = {0};
+    assert_int_equal(vib_spectrum_payload_encode(v, 5, out, sizeof out, &err), VIB_OK);
+    assert_memory_equal(out, want, sizeof want);
+    assert_int_equal(vib_spectrum_payload_encode(v, 5, out, 19, &err), VIB_ERANGE);
+    double nan_in = NAN;
+    assert_int_equal(vib_spectrum_payload_encode(&nan_in, 1, out, 4, &err), VIB_OK);
+    assert_true((out[3] & 0x7F) == 0x7F && (out[2] & 0x80) && (out[0] | out[1] | (out[2] & 0x7F)));
+
+    vib_spectrum_header h = {.lines = 5};
+    double back[5];
+    assert_int_equal(vib_spectrum_payload_decode(&h, want, sizeof want, back, 5, &err), VIB_OK);
+    assert_true(back[0] == 1.0 && back[1] == -2.5 && isinf(back[2]) && back[3] < 0 &&
+                isinf(back[3]) && back[4] == (double)0.1f);
+    assert_int_equal(vib_spectrum_payload_decode(&h, want, 16, back, 5, &err), VIB_EDATA);
+    assert_string_equal(err.msg, "payload of 16 bytes for 5 lines: expected 20 (f32le)");
+
+    char topic[VIB_SPECTRUM_TOPIC_MAX];
+    assert_int_equal(vib_spectrum_topic("accel_x", topic, sizeof topic, &err), VIB_OK);
+    assert_string_equal(topic, "spectrum/accel_x");
+    char name[VIB_CHANNEL_NAME_MAX + 1];
+    memset(name, 'n', VIB_CHANNEL_NAME_MAX);
+    name[VIB_CHANNEL_NAME_MAX] = '\0';
+    assert_int_equal(vib_spectrum_topic(name, topic, sizeof topic, &err), VIB_OK);
+    assert_int_equal(strlen(topic), 9 + 64);
+    assert_int_equal(vib_spectrum_topic("a b", topic, sizeof topic, &err), VIB_EINVAL);
+    assert_int_equal(vib_spectrum_topic("accel_x", topic, 10, &err), VIB_ERANGE);
+}
+
+static uint64_t rng = 0x2545F4914F6CDD1Du;
+static uint64_t next(void)
+{
+    rng ^= rng << 13, rng ^= rng >> 7, rng ^= rng << 17;
+    return rng;
+}
+
+static void test_random_bytes(void **state)
+{
+    (void)state;
+    char buf[sizeof expected];
+    int ok = 0;
+    for (int iter = 0; iter < 20000; iter++) {
+        size_t len;
+        if (iter % 4 == 0) {
+            len = next() % sizeof buf;
+            for (size_t i = 0; i < len; i++)
+                buf[i] = (char)next();
+        } else {
+            len = sizeof expected - 1;
+            memcpy(buf, expected, len);
+            /* A digit or letter changed keeps the JSON valid more often. */
+            for (int k = 0, n = 1 + (int)(next() % 3); k < n; k++)
+                buf[next() % len] = iter % 2 ? (char)next() : "019e-.\"aq"[next() % 9];
+        }
+        vib_spectrum_header h;
+        json_t *diag = NULL;
+        vib_error err = {0};
+        int rc = vib_spectrum_header_decode(buf, len, &h, &diag, &err);
+        if (rc != VIB_OK) {
+            assert_true(rc < 0 && err.msg[0] != '\0');
+            assert_null(diag);
+            continue;
+        }
+        ok++;
+        assert_true(h.lines == h.n / 2 + 1 && h.npeaks <= VIB_MAX_PEAKS);
+        char *s = vib_spectrum_header_encode_alloc(&h, diag, NULL, &err);
+        assert_non_null(s);
+        free(s);
+        json_decref(diag);
+    }
+    printf("random bytes: %d of 20000 inputs decoded\n", ok);
+    assert_true(ok > 100);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_encode_exact_bytes),
+        cmocka_unit_test(test_encode_extra_diagnostics),
+        cmocka_unit_test(test_decode_round_trip),
+        cmocka_unit_test(test_decode_errors),
+        cmocka_unit_test(test_from_analyzer_result),
+        cmocka_unit_test(test_payload_and_topic),
+        cmocka_unit_test(test_random_bytes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
