@@ -24,12 +24,16 @@
 /* 32-byte vectors passed between inlined helpers only; the ABI note does not
  * apply to a translation-unit-internal interface. */
 #pragma GCC diagnostic ignored "-Wpsabi"
+/* GCC 12 flags the lane-wise construction of vectors in small arrays as
+ * "maybe uninitialized" although every element used is written first. */
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 typedef double vd __attribute__((vector_size(32)));
 #define VL 4
 #define MAX_RADIX 13
 #define MAX_STAGES 64
 #define INLINE static inline __attribute__((always_inline))
+#define UNROLL _Pragma("GCC unroll 16")
 
 /* ---- twiddles ---------------------------------------------------------- */
 
@@ -289,6 +293,7 @@ INLINE void bfly(const stage *st, int r, vd *ar, vd *ai)
         vd sr[MAX_RADIX / 2 + 1], si[MAX_RADIX / 2 + 1], dr[MAX_RADIX / 2 + 1], di[MAX_RADIX / 2 + 1];
         vd x0r = ar[0], x0i = ai[0];
         vd totr = x0r, toti = x0i;
+        UNROLL
         for (int j = 1; j <= hr; j++) {
             sr[j] = ar[j] + ar[r - j];
             si[j] = ai[j] + ai[r - j];
@@ -299,8 +304,10 @@ INLINE void bfly(const stage *st, int r, vd *ar, vd *ai)
         }
         ar[0] = totr;
         ai[0] = toti;
+        UNROLL
         for (int t = 1; t <= hr; t++) {
             vd mr = x0r, mi = x0i, nr = (vd){0, 0, 0, 0}, ni = nr;
+            UNROLL
             for (int j = 1; j <= hr; j++) {
                 int ph = (j * t) % r;
                 mr += st->rc[ph] * sr[j];
@@ -320,6 +327,7 @@ INLINE void bfly(const stage *st, int r, vd *ar, vd *ai)
 
 INLINE void twiddle(int r, vd *ar, vd *ai, const vd *wr, const vd *wi)
 {
+    UNROLL
     for (int t = 1; t < r; t++) {
         vd xr = ar[t], xi = ai[t];
         ar[t] = xr * wr[t] - xi * wi[t];
@@ -333,7 +341,8 @@ INLINE void stage_q(const stage *st, int r, const double *restrict xr, const dou
 {
     size_t m = st->m, s = st->s, sm = s * m, sr = s * (size_t)r;
     for (size_t p = 0; p < m; p++) {
-        vd wr[MAX_RADIX + 1] = {{0}}, wi[MAX_RADIX + 1] = {{0}};
+        vd wr[MAX_RADIX + 1], wi[MAX_RADIX + 1];
+        UNROLL
         for (int t = 1; t < r; t++) {
             double a = st->wr[(size_t)(t - 1) * m + p], b = st->wi[(size_t)(t - 1) * m + p];
             wr[t] = (vd){a, a, a, a};
@@ -343,6 +352,7 @@ INLINE void stage_q(const stage *st, int r, const double *restrict xr, const dou
         double *orr = yr + sr * p, *oi = yi + sr * p;
         for (size_t q = 0; q < s; q += VL) {
             vd ar[MAX_RADIX], ai[MAX_RADIX];
+            UNROLL
             for (int j = 0; j < r; j++) {
                 memcpy(&ar[j], ir + q + (size_t)j * sm, sizeof(vd));
                 memcpy(&ai[j], ii + q + (size_t)j * sm, sizeof(vd));
@@ -350,6 +360,7 @@ INLINE void stage_q(const stage *st, int r, const double *restrict xr, const dou
             bfly(st, r, ar, ai);
             if (p != 0)
                 twiddle(r, ar, ai, wr, wi);
+            UNROLL
             for (int t = 0; t < r; t++) {
                 memcpy(orr + q + (size_t)t * s, &ar[t], sizeof(vd));
                 memcpy(oi + q + (size_t)t * s, &ai[t], sizeof(vd));
@@ -358,18 +369,44 @@ INLINE void stage_q(const stage *st, int r, const double *restrict xr, const dou
     }
 }
 
+typedef long long vi __attribute__((vector_size(32)));
+
+/* Rows of the 4x4 matrix whose columns are c0..c3. */
+INLINE void transpose4(vd *c0, vd *c1, vd *c2, vd *c3)
+{
+    vd t0 = __builtin_shuffle(*c0, *c1, (vi){0, 4, 2, 6});
+    vd t1 = __builtin_shuffle(*c0, *c1, (vi){1, 5, 3, 7});
+    vd t2 = __builtin_shuffle(*c2, *c3, (vi){0, 4, 2, 6});
+    vd t3 = __builtin_shuffle(*c2, *c3, (vi){1, 5, 3, 7});
+    *c0 = __builtin_shuffle(t0, t2, (vi){0, 1, 4, 5});
+    *c1 = __builtin_shuffle(t1, t3, (vi){0, 1, 4, 5});
+    *c2 = __builtin_shuffle(t0, t2, (vi){2, 3, 6, 7});
+    *c3 = __builtin_shuffle(t1, t3, (vi){2, 3, 6, 7});
+}
+
 /* s == 1, m a multiple of 4: four consecutive p, contiguous loads and
- * twiddles, outputs transposed into place. */
+ * twiddles, outputs transposed into place.  With xi == NULL the input is
+ * interleaved (re, im, re, im, ...) in xr: real data packed as complex. */
 INLINE void stage_p(const stage *st, int r, const double *restrict xr, const double *restrict xi,
                     double *restrict yr, double *restrict yi)
 {
     size_t m = st->m;
     for (size_t p = 0; p < m; p += VL) {
         vd ar[MAX_RADIX], ai[MAX_RADIX], wr[MAX_RADIX + 1], wi[MAX_RADIX + 1];
+        UNROLL
         for (int j = 0; j < r; j++) {
-            memcpy(&ar[j], xr + p + (size_t)j * m, sizeof(vd));
-            memcpy(&ai[j], xi + p + (size_t)j * m, sizeof(vd));
+            if (xi) {
+                memcpy(&ar[j], xr + p + (size_t)j * m, sizeof(vd));
+                memcpy(&ai[j], xi + p + (size_t)j * m, sizeof(vd));
+            } else {
+                vd v0, v1;
+                memcpy(&v0, xr + 2 * (p + (size_t)j * m), sizeof(vd));
+                memcpy(&v1, xr + 2 * (p + (size_t)j * m) + VL, sizeof(vd));
+                ar[j] = __builtin_shuffle(v0, v1, (vi){0, 2, 4, 6});
+                ai[j] = __builtin_shuffle(v0, v1, (vi){1, 3, 5, 7});
+            }
         }
+        UNROLL
         for (int t = 1; t < r; t++) {
             memcpy(&wr[t], st->wr + (size_t)(t - 1) * m + p, sizeof(vd));
             memcpy(&wi[t], st->wi + (size_t)(t - 1) * m + p, sizeof(vd));
@@ -377,11 +414,26 @@ INLINE void stage_p(const stage *st, int r, const double *restrict xr, const dou
         bfly(st, r, ar, ai);
         twiddle(r, ar, ai, wr, wi);
         double *orr = yr + (size_t)r * p, *oi = yi + (size_t)r * p;
-        for (int l = 0; l < VL; l++)
-            for (int t = 0; t < r; t++) {
-                orr[(size_t)r * l + t] = ar[t][l];
-                oi[(size_t)r * l + t] = ai[t][l];
+        if (r % 4 == 0) {
+            UNROLL
+            for (int t = 0; t < r; t += 4) {
+                transpose4(&ar[t], &ar[t + 1], &ar[t + 2], &ar[t + 3]);
+                transpose4(&ai[t], &ai[t + 1], &ai[t + 2], &ai[t + 3]);
+                UNROLL
+                for (int l = 0; l < VL; l++) {
+                    memcpy(orr + (size_t)r * l + t, &ar[t + l], sizeof(vd));
+                    memcpy(oi + (size_t)r * l + t, &ai[t + l], sizeof(vd));
+                }
             }
+        } else {
+            UNROLL
+            for (int l = 0; l < VL; l++)
+                UNROLL
+                for (int t = 0; t < r; t++) {
+                    orr[(size_t)r * l + t] = ar[t][l];
+                    oi[(size_t)r * l + t] = ai[t][l];
+                }
+        }
     }
 }
 
@@ -394,6 +446,7 @@ INLINE void stage_g(const stage *st, int r, const double *restrict xr, const dou
     size_t m = st->m, s = st->s, sm = s * m, total = m * s;
     for (size_t b = 0; b < total; b += VL) {
         size_t in[VL], out[VL], pp[VL];
+        UNROLL
         for (int l = 0; l < VL; l++) {
             size_t bl = b + (size_t)l < total ? b + (size_t)l : total - 1;
             size_t p = bl / s, q = bl % s;
@@ -402,19 +455,23 @@ INLINE void stage_g(const stage *st, int r, const double *restrict xr, const dou
             pp[l] = p;
         }
         vd ar[MAX_RADIX], ai[MAX_RADIX], wr[MAX_RADIX + 1], wi[MAX_RADIX + 1];
-        for (int j = 0; j < r; j++)
-            for (int l = 0; l < VL; l++) {
-                ar[j][l] = xr[in[l] + (size_t)j * sm];
-                ai[j][l] = xi[in[l] + (size_t)j * sm];
-            }
-        for (int t = 1; t < r; t++)
-            for (int l = 0; l < VL; l++) {
-                wr[t][l] = st->wr[(size_t)(t - 1) * m + pp[l]];
-                wi[t][l] = st->wi[(size_t)(t - 1) * m + pp[l]];
-            }
+        UNROLL
+        for (int j = 0; j < r; j++) {
+            size_t o = (size_t)j * sm;
+            ar[j] = (vd){xr[in[0] + o], xr[in[1] + o], xr[in[2] + o], xr[in[3] + o]};
+            ai[j] = (vd){xi[in[0] + o], xi[in[1] + o], xi[in[2] + o], xi[in[3] + o]};
+        }
+        UNROLL
+        for (int t = 1; t < r; t++) {
+            const double *tr = st->wr + (size_t)(t - 1) * m, *ti = st->wi + (size_t)(t - 1) * m;
+            wr[t] = (vd){tr[pp[0]], tr[pp[1]], tr[pp[2]], tr[pp[3]]};
+            wi[t] = (vd){ti[pp[0]], ti[pp[1]], ti[pp[2]], ti[pp[3]]};
+        }
         bfly(st, r, ar, ai);
         twiddle(r, ar, ai, wr, wi);
+        UNROLL
         for (int t = 0; t < r; t++)
+            UNROLL
             for (int l = 0; l < VL; l++) {
                 yr[out[l] + (size_t)t * s] = ar[t][l];
                 yi[out[l] + (size_t)t * s] = ai[t][l];
@@ -425,7 +482,9 @@ INLINE void stage_g(const stage *st, int r, const double *restrict xr, const dou
 INLINE void stage_r(const stage *st, int r, const double *xr, const double *xi, double *yr,
                     double *yi)
 {
-    if (st->s % VL == 0)
+    if (!xi)
+        stage_p(st, r, xr, NULL, yr, yi);
+    else if (st->s % VL == 0)
         stage_q(st, r, xr, xi, yr, yi);
     else if (st->s == 1 && st->m % VL == 0)
         stage_p(st, r, xr, xi, yr, yi);
@@ -447,13 +506,22 @@ INLINE void run_stage(const stage *st, const double *xr, const double *xi, doubl
     }
 }
 
-/* in -> out; tmp is scratch; the three must be distinct.  in is not written. */
+/* Whether the first stage can read interleaved complex input itself. */
+static int reads_interleaved(const cfft *f)
+{
+    return f->nst > 0 && f->st[0].s == 1 && f->st[0].m % VL == 0;
+}
+
+/* in -> out; tmp is scratch; the three must be distinct.  in is not written.
+ * ini == NULL: inr holds interleaved complex data (needs reads_interleaved). */
 INLINE void cfft_exec(const cfft *f, const double *inr, const double *ini, double *outr,
                       double *outi, double *tmpr, double *tmpi)
 {
     if (f->nst == 0) {
-        memcpy(outr, inr, f->n * sizeof *outr);
-        memcpy(outi, ini, f->n * sizeof *outi);
+        for (size_t k = 0; k < f->n; k++) {
+            outr[k] = ini ? inr[k] : inr[2 * k];
+            outi[k] = ini ? ini[k] : inr[2 * k + 1];
+        }
         return;
     }
     const double *sr = inr, *si = ini;
@@ -684,7 +752,33 @@ INLINE void untangle(const vib_dft *p, double *re, double *im, double sc, double
     re[h] = (z0r - z0i) * sc;
     im[h] = 0;
     double hs = 0.5 * sc, hsi = 0.5 * sc * sgn;
-    for (size_t k = 1, j = h - 1; k <= j; k++, j--) {
+    size_t k = 1, j = h - 1;
+    /* four k upwards and four j = h - k downwards at a time, while the two
+     * blocks stay disjoint */
+    for (; k + 2 * VL <= j + 1; k += VL, j -= VL) {
+        const vi rev = {3, 2, 1, 0};
+        vd zkr, zki, zjr, zji, wr, wi;
+        memcpy(&zkr, re + k, sizeof(vd));
+        memcpy(&zki, im + k, sizeof(vd));
+        memcpy(&zjr, re + j - (VL - 1), sizeof(vd));
+        memcpy(&zji, im + j - (VL - 1), sizeof(vd));
+        memcpy(&wr, p->ur + k, sizeof(vd));
+        memcpy(&wi, p->ui + k, sizeof(vd));
+        zjr = __builtin_shuffle(zjr, rev);
+        zji = __builtin_shuffle(zji, rev);
+        vd er = zkr + zjr, ei = zki - zji;
+        vd or_ = zki + zji, oi = zjr - zkr;
+        vd tr = wr * or_ - wi * oi, ti = wr * oi + wi * or_;
+        vd xkr = (er + tr) * hs, xki = (ei + ti) * hsi;
+        vd xjr = (er - tr) * hs, xji = (ti - ei) * hsi;
+        xjr = __builtin_shuffle(xjr, rev);
+        xji = __builtin_shuffle(xji, rev);
+        memcpy(re + k, &xkr, sizeof(vd));
+        memcpy(im + k, &xki, sizeof(vd));
+        memcpy(re + j - (VL - 1), &xjr, sizeof(vd));
+        memcpy(im + j - (VL - 1), &xji, sizeof(vd));
+    }
+    for (; k <= j; k++, j--) {
         double zkr = re[k], zki = im[k], zjr = re[j], zji = im[j];
         double er = zkr + zjr, ei = zki - zji;       /* 2 E_k */
         double dr = zkr - zjr, di = zki + zji;       /* 2i O_k = d  ->  O = (di - i dr)/2 */
@@ -709,12 +803,15 @@ INLINE void r2c_body(vib_dft *p, const double *x, double *re, double *im, double
         }
         return;
     }
-    size_t h = p->nc;
-    for (size_t j = 0; j < h; j++) {
-        p->ar[j] = x[2 * j];
-        p->ai[j] = x[2 * j + 1];
+    if (!p->blu && reads_interleaved(&p->fft)) {
+        cfft_exec(&p->fft, x, NULL, re, im, p->br, p->bi);
+    } else {
+        for (size_t j = 0; j < p->nc; j++) {
+            p->ar[j] = x[2 * j];
+            p->ai[j] = x[2 * j + 1];
+        }
+        complex_exec(p, p->ar, p->ai, re, im, p->br, p->bi);
     }
-    complex_exec(p, p->ar, p->ai, re, im, p->br, p->bi);
     untangle(p, re, im, sc, sgn);
 }
 

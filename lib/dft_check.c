@@ -66,9 +66,10 @@ double vib_dft_check_ls(vib_dft_check *c, const double *x, const double *a, cons
         double ra = f * c->spec[k][0], rb = -f * c->spec[k][1];
         if (k == 0 || 2 * k == n)
             rb = 0;   /* FFTW's imaginary part there is zero up to rounding */
-        double d = fmax(fabs(a[k] - ra), fabs(b[k] - rb));
+        double da = fabs(a[k] - ra), db = fabs(b[k] - rb);
+        double d = da > db ? da : db;   /* not fmax: it would drop a NaN */
         double r = fmax(fabs(ra), fabs(rb));
-        if (isnan(d))
+        if (isnan(da) || isnan(db))
             nan_seen = 1;
         else if (d > maxdiff)
             maxdiff = d;
