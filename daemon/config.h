@@ -1,0 +1,168 @@
+/* vibd's configuration: an INI file read (with inih) into one validated,
+ * fixed-size value that holds no pointers, so it can be copied, kept next to
+ * the running one on SIGHUP and compared.
+ *
+ * Loading never stops at the first problem: every one is collected (up to
+ * VIBD_CONFIG_MAX_PROBLEMS, the rest counted) as one line
+ *     FILE:LINE: [SECTION] KEY = VALUE: WHY
+ * sorted by line.  A configuration with any problem is rejected as a whole.
+ * Input may be arbitrary bytes; nothing in it can make loading crash, hang or
+ * grow without bound.  Every key, default and limit: docs/config.md.
+ */
+#ifndef VIBD_CONFIG_H
+#define VIBD_CONFIG_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "analyzer.h"
+#include "average.h"
+#include "can_decode.h"
+#include "detrend.h"
+#include "error.h"
+#include "spectrum.h"
+#include "window.h"
+
+#define VIBD_CONFIG_MAX_BYTES (1024 * 1024)  /* a larger file is refused */
+#define VIBD_CONFIG_MAX_LINE 198             /* bytes per line, newline excluded */
+#define VIBD_MAX_SOURCES 32
+#define VIBD_MAX_CHANNELS 256
+#define VIBD_NAME_MAX 31                     /* source and channel names: [A-Za-z0-9_.-] */
+#define VIBD_UNIT_MAX 31
+#define VIBD_TEXT_SIZE (VIBD_CONFIG_MAX_LINE + 1) /* any value fits: no truncation */
+#define VIBD_FILE_INDEX_MAX 1023             /* libsndfile's channel limit - 1 */
+#define VIBD_HISTORY_MAX 1024
+#define VIBD_HISTORY_BYTES_MAX ((size_t)64 << 20) /* spectra kept per channel */
+#define VIBD_PACE_FACTOR_MAX 1000.0
+#define VIBD_CONFIG_MAX_PROBLEMS 64
+#define VIBD_CONFIG_PROBLEM_LEN 320
+
+typedef enum { VIBD_LOG_ERROR, VIBD_LOG_WARNING, VIBD_LOG_INFO, VIBD_LOG_DEBUG } vibd_log_level;
+
+typedef struct {
+    char query[VIBD_TEXT_SIZE];      /* ROUTER, bound */
+    char publish[VIBD_TEXT_SIZE];    /* PUB, bound */
+    char ingest[VIBD_TEXT_SIZE];     /* PULL, bound */
+    char recordings[VIBD_TEXT_SIZE]; /* the only directory replay may read */
+    bool auto_channels;
+    vibd_log_level log_level;
+} vibd_daemon_config;
+
+/* Analysis settings: the [analysis] defaults, or a channel's effective ones. */
+typedef struct {
+    size_t n;
+    vib_window_spec window;
+    double overlap;
+    vib_scaling scaling;
+    vib_avg_spec average;
+    vib_detrend detrend;
+    size_t peaks;
+    unsigned fftw_check;
+    unsigned history;
+} vibd_analysis;
+
+typedef enum {
+    VIBD_SOURCE_FILE, VIBD_SOURCE_ZMQ, VIBD_SOURCE_CAN, VIBD_SOURCE_CANDUMP
+} vibd_source_type;
+
+typedef enum { VIBD_PACE_REALTIME, VIBD_PACE_MAX, VIBD_PACE_FACTOR } vibd_pace_mode;
+
+typedef struct {
+    vibd_pace_mode mode;
+    double factor;                   /* speed-up; 1 for realtime, 0 for max */
+} vibd_pace;
+
+typedef enum { VIBD_ZMQ_PULL, VIBD_ZMQ_SUB } vibd_zmq_pattern;
+
+typedef struct {
+    char name[VIBD_NAME_MAX + 1];
+    int line;                        /* of the section header */
+    vibd_source_type type;
+    char path[VIBD_TEXT_SIZE];       /* file, candump */
+    vibd_pace pace;                  /* file, candump */
+    bool loop;                       /* file, candump */
+    char endpoint[VIBD_TEXT_SIZE];   /* zmq: connected to */
+    vibd_zmq_pattern pattern;        /* zmq */
+    char interface[VIBD_NAME_MAX + 1]; /* can */
+    bool fd;                         /* can: CAN FD frames enabled */
+} vibd_source_config;
+
+typedef struct {
+    char name[VIBD_NAME_MAX + 1];
+    int line;                        /* of the section header */
+    size_t source;                   /* index into vibd_config.sources */
+    int index;                       /* file: channel in the file; else -1 */
+    char unit[VIBD_UNIT_MAX + 1];    /* "" = dimensionless */
+    double scale;                    /* source value -> unit */
+    double fs;                       /* can, candump: Hz; else 0 (the source tells) */
+    vibd_analysis analysis;          /* effective: [analysis] + this channel's keys */
+    unsigned overrides;              /* VIBD_AN_* bits of the keys set in this section */
+    bool has_can;                    /* on a can or candump source: */
+    vib_can_mapping can;             /*   the mapping, scale = the channel's scale */
+    unsigned can_bytes;              /*   frame bytes the mapping needs */
+    vib_can_frame_type can_frame;    /*   frame type with AUTO resolved */
+} vibd_channel_config;
+
+/* Bits of vibd_channel_config.overrides. */
+enum {
+    VIBD_AN_N = 1u << 0, VIBD_AN_WINDOW = 1u << 1, VIBD_AN_OVERLAP = 1u << 2,
+    VIBD_AN_SCALING = 1u << 3, VIBD_AN_AVERAGE = 1u << 4, VIBD_AN_DETREND = 1u << 5,
+    VIBD_AN_PEAKS = 1u << 6, VIBD_AN_FFTW_CHECK = 1u << 7, VIBD_AN_HISTORY = 1u << 8
+};
+
+typedef struct {
+    vibd_daemon_config daemon;
+    vibd_analysis analysis;          /* the defaults */
+    size_t nsources, nchannels;
+    vibd_source_config sources[VIBD_MAX_SOURCES];
+    vibd_channel_config channels[VIBD_MAX_CHANNELS];
+} vibd_config;
+
+typedef struct {
+    int line;                        /* 0: about the whole file */
+    char text[VIBD_CONFIG_PROBLEM_LEN];
+} vibd_config_problem;
+
+typedef struct {
+    size_t count;                    /* in items[] */
+    size_t more;                     /* found beyond VIBD_CONFIG_MAX_PROBLEMS, not kept */
+    vibd_config_problem items[VIBD_CONFIG_MAX_PROBLEMS];
+} vibd_config_problems;
+
+/* Reads and validates the file at path.  VIB_OK with *cfg filled, or
+ * VIB_EINVAL with probs->count >= 1 (cfg is then unusable).  Both structs are
+ * the caller's (they are large: allocate them). */
+int vibd_config_load(const char *path, vibd_config *cfg, vibd_config_problems *probs);
+
+/* The same for text[0..len-1] (any bytes); name stands for the file in messages. */
+int vibd_config_parse(const char *name, const char *text, size_t len, vibd_config *cfg,
+                      vibd_config_problems *probs);
+
+/* The built-in values behind absent keys (no sources, no channels). */
+void vibd_config_defaults(vibd_config *cfg);
+
+/* NULL if absent. */
+const vibd_source_config *vibd_config_source(const vibd_config *cfg, const char *name);
+const vibd_channel_config *vibd_config_channel(const vibd_config *cfg, const char *name);
+
+/* True when a channel of configuration a and one of b have the same settings:
+ * name, unit, scale, fs, index, effective analysis, CAN mapping, and the
+ * settings of the sources they read from (a changed source is a new stream).
+ * Line numbers do not count.  On SIGHUP such channels keep their state. */
+bool vibd_channel_config_same(const vibd_config *a, const vibd_channel_config *ca,
+                              const vibd_config *b, const vibd_channel_config *cb);
+
+/* Analysis settings (a channel's effective ones, or the defaults for a channel
+ * created at run time) at sampling rate fs -> an analyzer configuration. */
+int vibd_analysis_to_analyzer(const vibd_analysis *a, double fs, vib_analyzer_config *out,
+                              vib_error *err);
+
+/* Whether text is a valid [source]/[channel] section name: stricter than
+ * lib/channel_name.h (the names ingest accepts), so every configured channel
+ * name is also a valid ingest name. */
+bool vibd_config_name_valid(const char *text);
+
+const char *vibd_source_type_name(vibd_source_type t);
+const char *vibd_log_level_name(vibd_log_level l);
+
+#endif
