@@ -3,7 +3,7 @@
  * Layout: complex data are split (separate re and im arrays) so that four
  * independent butterflies map onto one 4-wide vector without shuffles.  A
  * complex transform of size nc is a Stockham autosort sequence of radix-r
- * stages (r = 8, 4, 2, 3, 5, 7, 11, 13), ping-ponging between the output and
+ * stages (r = 8, 4, 3, 5, 7, 11, 13, 2), ping-ponging between the output and
  * a scratch buffer, so no bit-reversal pass is needed.  Sizes with a larger
  * prime factor use Bluestein's chirp convolution on a smooth length.  Real
  * input of even length N is packed into N/2 complex points and untangled
@@ -102,24 +102,32 @@ static double *alloc_doubles(size_t count)
 static size_t factorize(size_t n, int *radix, int *count)
 {
     static const int odd[] = {3, 5, 7, 11, 13};
-    int c = 0;
-    while (n % 8 == 0 && n / 8 >= 4) {  /* keep a radix-4 stage for the s = 1 start */
-        radix[c++] = 8;
-        n /= 8;
-    }
-    while (n % 4 == 0) {
-        radix[c++] = 4;
-        n /= 4;
-    }
-    if (n % 2 == 0) {
-        radix[c++] = 2;
+    int c = 0, e = 0;
+    while (n % 2 == 0) {
+        e++;
         n /= 2;
     }
+    /* 2^e as radix-8 passes, a leftover 2 folded with one 8 into 4 * 4
+     * (radix-2 passes are the least work per memory sweep) */
+    int n8 = e / 3, n4 = 0, n2 = 0;
+    if (e % 3 == 2)
+        n4 = 1;
+    else if (e % 3 == 1 && n8 > 0) {
+        n8--;
+        n4 = 2;
+    } else if (e % 3 == 1)
+        n2 = 1;
+    for (int i = 0; i < n8; i++)
+        radix[c++] = 8;
+    for (int i = 0; i < n4; i++)
+        radix[c++] = 4;
     for (size_t i = 0; i < sizeof odd / sizeof odd[0]; i++)
         while (n % (size_t)odd[i] == 0) {
             radix[c++] = odd[i];
             n /= (size_t)odd[i];
         }
+    if (n2)
+        radix[c++] = 2;
     *count = c;
     return n;
 }
@@ -137,21 +145,10 @@ static int cfft_init(cfft *f, size_t n)
     memset(f, 0, sizeof *f);
     f->n = n;
     factorize(n, radix, &c);
-    /* Radix-8/4 stages first (they vectorize over p at stride 1), then the
-     * others; the smaller radix-2 goes last where the stride is largest. */
-    int order[MAX_STAGES], k = 0;
-    for (int i = 0; i < c; i++)
-        if (radix[i] == 4)
-            order[k++] = 4;
-    for (int i = 0; i < c; i++)
-        if (radix[i] == 8)
-            order[k++] = 8;
-    for (int i = 0; i < c; i++)
-        if (radix[i] != 4 && radix[i] != 8 && radix[i] != 2)
-            order[k++] = radix[i];
-    for (int i = 0; i < c; i++)
-        if (radix[i] == 2)
-            order[k++] = 2;
+    /* factorize's order: radix 8 and 4 first (at stride 1 they vectorize
+     * over p and read the packed real input themselves), odd radices next,
+     * a radix-2 stage last where the stride is largest */
+    int *order = radix;
     size_t s = 1;
     for (int i = 0; i < c; i++) {
         stage *st = &f->st[i];
@@ -391,7 +388,7 @@ INLINE void stage_p(const stage *st, int r, const double *restrict xr, const dou
                     double *restrict yr, double *restrict yi)
 {
     size_t m = st->m;
-    for (size_t p = 0; p < m; p += VL) {
+    for (size_t p = 0; p + VL <= m; p += VL) {
         vd ar[MAX_RADIX], ai[MAX_RADIX], wr[MAX_RADIX + 1], wi[MAX_RADIX + 1];
         UNROLL
         for (int j = 0; j < r; j++) {
@@ -440,11 +437,11 @@ INLINE void stage_p(const stage *st, int r, const double *restrict xr, const dou
 /* Any s and m: butterflies b = p*s + q taken four at a time with gathers; the
  * last group repeats its final butterfly in unused lanes (same values to the
  * same places). */
-INLINE void stage_g(const stage *st, int r, const double *restrict xr, const double *restrict xi,
-                    double *restrict yr, double *restrict yi)
+INLINE void stage_g(const stage *st, int r, size_t first, const double *restrict xr,
+                    const double *restrict xi, double *restrict yr, double *restrict yi)
 {
     size_t m = st->m, s = st->s, sm = s * m, total = m * s;
-    for (size_t b = 0; b < total; b += VL) {
+    for (size_t b = first; b < total; b += VL) {
         size_t in[VL], out[VL], pp[VL];
         UNROLL
         for (int l = 0; l < VL; l++) {
@@ -482,28 +479,62 @@ INLINE void stage_g(const stage *st, int r, const double *restrict xr, const dou
 INLINE void stage_r(const stage *st, int r, const double *xr, const double *xi, double *yr,
                     double *yi)
 {
-    if (!xi)
+    if (!xi) {
         stage_p(st, r, xr, NULL, yr, yi);
-    else if (st->s % VL == 0)
+    } else if (st->s % VL == 0) {
         stage_q(st, r, xr, xi, yr, yi);
-    else if (st->s == 1 && st->m % VL == 0)
-        stage_p(st, r, xr, xi, yr, yi);
-    else
-        stage_g(st, r, xr, xi, yr, yi);
+    } else {
+        /* at stride 1 the bulk goes four p at a time, the last m % 4
+         * butterflies (and everything at other strides) gather */
+        size_t first = 0;
+        if (st->s == 1 && st->m >= VL) {
+            stage_p(st, r, xr, xi, yr, yi);
+            first = st->m / VL * VL;
+        }
+        if (first < st->m * st->s)
+            stage_g(st, r, first, xr, xi, yr, yi);
+    }
 }
 
-INLINE void run_stage(const stage *st, const double *xr, const double *xi, double *yr, double *yi)
+INLINE void run_stage_body(const stage *st, const double *xr, const double *xi, double *yr,
+                           double *yi)
 {
     switch (st->r) {
     case 2: stage_r(st, 2, xr, xi, yr, yi); break;
     case 3: stage_r(st, 3, xr, xi, yr, yi); break;
     case 4: stage_r(st, 4, xr, xi, yr, yi); break;
     case 5: stage_r(st, 5, xr, xi, yr, yi); break;
-    case 7: stage_r(st, 7, xr, xi, yr, yi); break;
     case 8: stage_r(st, 8, xr, xi, yr, yi); break;
-    case 11: stage_r(st, 11, xr, xi, yr, yi); break;
-    default: stage_r(st, 13, xr, xi, yr, yi); break;
+    default:   /* 7, 11, 13: one kernel with the radix at run time */
+        if (st->r > MAX_RADIX)
+            __builtin_unreachable();
+        stage_r(st, st->r, xr, xi, yr, yi);
+        break;
     }
+}
+
+/* The kernels are compiled once per instruction set; everything around them
+ * is ordinary code that picks one through this flag. */
+__attribute__((target("avx2,fma"))) static void run_stage_avx2(const stage *st, const double *xr,
+                                                                const double *xi, double *yr,
+                                                                double *yi)
+{
+    run_stage_body(st, xr, xi, yr, yi);
+}
+
+static void run_stage_portable(const stage *st, const double *xr, const double *xi, double *yr,
+                               double *yi)
+{
+    run_stage_body(st, xr, xi, yr, yi);
+}
+
+static void run_stage(int avx2, const stage *st, const double *xr, const double *xi, double *yr,
+                      double *yi)
+{
+    if (avx2)
+        run_stage_avx2(st, xr, xi, yr, yi);
+    else
+        run_stage_portable(st, xr, xi, yr, yi);
 }
 
 /* Whether the first stage can read interleaved complex input itself. */
@@ -514,7 +545,7 @@ static int reads_interleaved(const cfft *f)
 
 /* in -> out; tmp is scratch; the three must be distinct.  in is not written.
  * ini == NULL: inr holds interleaved complex data (needs reads_interleaved). */
-INLINE void cfft_exec(const cfft *f, const double *inr, const double *ini, double *outr,
+static void cfft_exec(int avx2, const cfft *f, const double *inr, const double *ini, double *outr,
                       double *outi, double *tmpr, double *tmpi)
 {
     if (f->nst == 0) {
@@ -528,7 +559,7 @@ INLINE void cfft_exec(const cfft *f, const double *inr, const double *ini, doubl
     for (int i = 0; i < f->nst; i++) {
         int to_out = (f->nst - 1 - i) % 2 == 0;
         double *dr = to_out ? outr : tmpr, *di = to_out ? outi : tmpi;
-        run_stage(&f->st[i], sr, si, dr, di);
+        run_stage(avx2, &f->st[i], sr, si, dr, di);
         sr = dr;
         si = di;
     }
@@ -538,6 +569,7 @@ INLINE void cfft_exec(const cfft *f, const double *inr, const double *ini, doubl
 
 typedef struct {
     size_t n, m;
+    int avx2;
     cfft inner;             /* size m, smooth */
     double *chr, *chi;      /* w_k = exp(-pi i k^2 / n), k < n */
     double *bhr, *bhi;      /* DFT of conj(w) wrapped to length m, over m */
@@ -570,12 +602,13 @@ static size_t convolution_size(size_t need)
 }
 
 
-static bluestein *blu_create(size_t n)
+static bluestein *blu_create(size_t n, int avx2)
 {
     bluestein *b = calloc(1, sizeof *b);
     if (!b)
         return NULL;
     b->n = n;
+    b->avx2 = avx2;
     b->m = convolution_size(2 * n - 1);
     size_t m = b->m;
     if (cfft_init(&b->inner, m) != 0) {
@@ -606,13 +639,13 @@ static bluestein *blu_create(size_t n)
             b->pi[m - k] = b->pi[k];
         }
     }
-    cfft_exec(&b->inner, b->pr, b->pi, b->bhr, b->bhi, b->rr, b->ri);
+    cfft_exec(b->avx2, &b->inner, b->pr, b->pi, b->bhr, b->bhi, b->rr, b->ri);
     return b;
 }
 
 /* X_k = w_k * sum_j (x_j w_j) conj(w_{k-j}); the inverse transform of the
  * convolution is a forward one on conjugated data. */
-INLINE void blu_exec(bluestein *b, const double *inr, const double *ini, double *outr,
+static void blu_exec(bluestein *b, const double *inr, const double *ini, double *outr,
                      double *outi)
 {
     size_t n = b->n, m = b->m;
@@ -623,13 +656,13 @@ INLINE void blu_exec(bluestein *b, const double *inr, const double *ini, double 
     }
     memset(b->pr + n, 0, (m - n) * sizeof(double));
     memset(b->pi + n, 0, (m - n) * sizeof(double));
-    cfft_exec(&b->inner, b->pr, b->pi, b->qr, b->qi, b->rr, b->ri);
+    cfft_exec(b->avx2, &b->inner, b->pr, b->pi, b->qr, b->qi, b->rr, b->ri);
     for (size_t k = 0; k < m; k++) {
         double xr = b->qr[k], xi = b->qi[k], hr = b->bhr[k], hi = b->bhi[k];
         b->qr[k] = xr * hr - xi * hi;
         b->qi[k] = -(xr * hi + xi * hr);
     }
-    cfft_exec(&b->inner, b->qr, b->qi, b->pr, b->pi, b->rr, b->ri);
+    cfft_exec(b->avx2, &b->inner, b->qr, b->qi, b->pr, b->pi, b->rr, b->ri);
     for (size_t k = 0; k < n; k++) {
         double xr = b->pr[k], xi = -b->pi[k], wr = b->chr[k], wi = b->chi[k];
         outr[k] = xr * wr - xi * wi;
@@ -642,7 +675,7 @@ INLINE void blu_exec(bluestein *b, const double *inr, const double *ini, double 
 struct vib_dft {
     size_t n, nc;           /* real size, complex size (n/2 or n) */
     int odd;
-    int portable;
+    int avx2;               /* run the AVX2 kernels */
     cfft fft;               /* when nc is smooth */
     bluestein *blu;         /* otherwise */
     double *ur, *ui;        /* exp(-2 pi i k / n), k = 0..n/4 (even n untangling) */
@@ -692,11 +725,12 @@ vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
     p->n = n;
     p->odd = n % 2;
     p->nc = p->odd ? n : n / 2;
-    p->portable = (flags & VIB_DFT_PORTABLE) != 0;
+    p->avx2 = !(flags & VIB_DFT_PORTABLE) && __builtin_cpu_supports("avx2") &&
+              __builtin_cpu_supports("fma");
     if (is_smooth(p->nc)) {
         if (cfft_init(&p->fft, p->nc) != 0)
             goto oom;
-    } else if (!(p->blu = blu_create(p->nc))) {
+    } else if (!(p->blu = blu_create(p->nc, p->avx2))) {
         goto oom;
     }
     size_t nc = p->nc;
@@ -730,20 +764,20 @@ vib_dft *vib_dft_create(size_t n, vib_error *err) { return vib_dft_create_ex(n, 
 size_t vib_dft_size(const vib_dft *p) { return p->n; }
 const char *vib_dft_algorithm(const vib_dft *p) { return p->algo; }
 
-INLINE void complex_exec(vib_dft *p, const double *inr, const double *ini, double *outr,
+static void complex_exec(vib_dft *p, const double *inr, const double *ini, double *outr,
                          double *outi, double *tmpr, double *tmpi)
 {
     if (p->blu)
         blu_exec(p->blu, inr, ini, outr, outi);
     else
-        cfft_exec(&p->fft, inr, ini, outr, outi, tmpr, tmpi);
+        cfft_exec(p->avx2, &p->fft, inr, ini, outr, outi, tmpr, tmpi);
 }
 
 /* Z = FFT_{n/2}(x[2j] + i x[2j+1]) in re/im (n/2 entries) becomes X_0..X_{n/2},
  * scaled by sc (imaginary parts also by sgn):
  *   X_k = E_k + W^k O_k,  X_{h-k} = conj(E_k - W^k O_k),
  *   E_k = (Z_k + conj Z_{h-k}) / 2,  O_k = (Z_k - conj Z_{h-k}) / 2i. */
-INLINE void untangle(const vib_dft *p, double *re, double *im, double sc, double sgn)
+INLINE void untangle_body(const vib_dft *p, double *re, double *im, double sc, double sgn)
 {
     size_t h = p->nc;
     double z0r = re[0], z0i = im[0];
@@ -792,7 +826,18 @@ INLINE void untangle(const vib_dft *p, double *re, double *im, double sc, double
     }
 }
 
-INLINE void r2c_body(vib_dft *p, const double *x, double *re, double *im, double sc, double sgn)
+__attribute__((target("avx2,fma"))) static void untangle_avx2(const vib_dft *p, double *re,
+                                                               double *im, double sc, double sgn)
+{
+    untangle_body(p, re, im, sc, sgn);
+}
+
+static void untangle_portable(const vib_dft *p, double *re, double *im, double sc, double sgn)
+{
+    untangle_body(p, re, im, sc, sgn);
+}
+
+static void r2c_scaled(vib_dft *p, const double *x, double *re, double *im, double sc, double sgn)
 {
     if (p->odd) {
         complex_exec(p, x, p->zero, p->br, p->bi, p->cr, p->ci);
@@ -804,7 +849,7 @@ INLINE void r2c_body(vib_dft *p, const double *x, double *re, double *im, double
         return;
     }
     if (!p->blu && reads_interleaved(&p->fft)) {
-        cfft_exec(&p->fft, x, NULL, re, im, p->br, p->bi);
+        cfft_exec(p->avx2, &p->fft, x, NULL, re, im, p->br, p->bi);
     } else {
         for (size_t j = 0; j < p->nc; j++) {
             p->ar[j] = x[2 * j];
@@ -812,27 +857,10 @@ INLINE void r2c_body(vib_dft *p, const double *x, double *re, double *im, double
         }
         complex_exec(p, p->ar, p->ai, re, im, p->br, p->bi);
     }
-    untangle(p, re, im, sc, sgn);
-}
-
-__attribute__((target("avx2,fma"))) static void r2c_avx2(vib_dft *p, const double *x, double *re,
-                                                          double *im, double sc, double sgn)
-{
-    r2c_body(p, x, re, im, sc, sgn);
-}
-
-static void r2c_portable(vib_dft *p, const double *x, double *re, double *im, double sc,
-                         double sgn)
-{
-    r2c_body(p, x, re, im, sc, sgn);
-}
-
-static void r2c_scaled(vib_dft *p, const double *x, double *re, double *im, double sc, double sgn)
-{
-    if (!p->portable && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
-        r2c_avx2(p, x, re, im, sc, sgn);
+    if (p->avx2)
+        untangle_avx2(p, re, im, sc, sgn);
     else
-        r2c_portable(p, x, re, im, sc, sgn);
+        untangle_portable(p, re, im, sc, sgn);
 }
 
 void vib_dft_r2c(vib_dft *p, const double *x, double *re, double *im)
