@@ -35,12 +35,14 @@ VIBCTL_OBJ = $(VIBCTL_SRC:%.c=$(BUILD)/obj/%.o)
 # The daemon: everything but its main goes into libvibd.a, which unit tests link.
 DAEMON_SRC = $(filter-out daemon/main.c,$(wildcard daemon/*.c))
 DAEMON_OBJ = $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
+VIBSEND_SRC = clients/vibsend.c $(wildcard clients/common/*.c)
+VIBSEND_OBJ = $(VIBSEND_SRC:%.c=$(BUILD)/obj/%.o)
 BENCH_SRC = $(wildcard bench/*.c)
 BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
 UNIT_SRC = $(wildcard tests/unit/test_*.c)
 UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
-PROGS = $(BUILD)/vibctl $(BUILD)/vibbench $(BUILD)/vibdemo $(if $(wildcard daemon/main.c),$(BUILD)/vibd)
+PROGS = $(BUILD)/vibctl $(BUILD)/vibsend $(BUILD)/vibbench $(BUILD)/vibdemo $(if $(wildcard daemon/main.c),$(BUILD)/vibd)
 
 .PHONY: all deps deps-test test unit cross run bench clean
 # Keep test objects: they are intermediate files make would otherwise delete.
@@ -70,6 +72,9 @@ $(BUILD)/vibd: $(BUILD)/obj/daemon/main.o $(BUILD)/libvibd.a $(BUILD)/libvib.a
 
 $(BUILD)/vibctl: $(VIBCTL_OBJ) $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBCTL_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
+
+$(BUILD)/vibsend: $(VIBSEND_OBJ) $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBSEND_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
 
 $(BUILD)/vibbench: $(BENCH_OBJ) $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $(BENCH_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
@@ -107,5 +112,5 @@ bench: all
 clean:
 	rm -rf build build-san
 
--include $(LIB_OBJ:.o=.d) $(DAEMON_OBJ:.o=.d) $(BUILD)/obj/daemon/main.d $(VIBCTL_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) \
+-include $(LIB_OBJ:.o=.d) $(DAEMON_OBJ:.o=.d) $(BUILD)/obj/daemon/main.d $(VIBCTL_OBJ:.o=.d) $(BUILD)/obj/clients/vibsend.d $(BENCH_OBJ:.o=.d) \
          $(UNIT_SRC:tests/unit/%.c=$(BUILD)/obj/tests/unit/%.d) $(BUILD)/obj/tools/vibdemo.d

@@ -6,5 +6,13 @@
 
 int vibctl_windows(int argc, char **argv);
 int vibctl_analyze(int argc, char **argv);
+/* Remote commands (exit 0 ok, 1 error reply, 2 no daemon answering). */
+int vibctl_list(int argc, char **argv);
+int vibctl_status(int argc, char **argv);
+int vibctl_spectrum(int argc, char **argv);
+int vibctl_history(int argc, char **argv);
+int vibctl_watch(int argc, char **argv);
+int vibctl_replay(int argc, char **argv);
+int vibctl_reset(int argc, char **argv);
 
 #endif

@@ -1,15 +1,34 @@
-/* vibd's entry point.  For now it validates a configuration (--check); the
- * main loop comes with the daemon.
- * Exit codes: 0 ok, 1 a bad configuration (one line per problem on stderr),
- * 2 bad arguments. */
+/* vibd's entry point: arguments, then the main loop.
+ *
+ * One thread.  Each turn polls the query socket and every source's sockets
+ * (zmq_poll) with a timeout that fits the next timer (status once a second,
+ * source pacing) and at most VIBD_POLL_MAX_MS, so a signal that lands just
+ * before the poll is seen soon; a signal during the poll ends it at once
+ * (EINTR).  Signal handlers only set flags, read here between turns, so a
+ * stop never interrupts a message half-sent.
+ *
+ * Exit codes: 0 ok (also after SIGTERM/SIGINT), 1 a bad configuration (one
+ * line per problem on stderr) or the daemon cannot start (an endpoint that
+ * cannot be bound, named), 2 bad arguments. */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include <zmq.h>
+
+#include "clock.h"
 #include "config.h"
+#include "daemon.h"
+#include "log.h"
+#include "notify.h"
+#include "signals.h"
 
 #define EXIT_CONFIG 1
 #define EXIT_USAGE 2
+#define VIBD_POLL_MAX_MS 100
+#define STATUS_PERIOD_S 1.0
+#define POLL_ITEMS (1 + VIBD_DAEMON_SOURCES * VIBD_SOURCE_POLL_MAX)
 
 static void usage(FILE *to)
 {
@@ -17,7 +36,8 @@ static void usage(FILE *to)
           "  -c, --config FILE  the configuration (INI, see docs/config.md)\n"
           "      --check        validate FILE and exit: 0 if it is good, 1 with one line\n"
           "                     per problem (file:line: [section] key: why)\n"
-          "  -h, --help         this text\n",
+          "  -h, --help         this text\n"
+          "Signals: SIGTERM/SIGINT stop (exit 0), SIGHUP reloads FILE.\n",
           to);
 }
 
@@ -27,6 +47,79 @@ static int usage_error(const char *fmt, const char *arg)
     fprintf(stderr, fmt, arg);
     fputs(" (try 'vibd --help')\n", stderr);
     return EXIT_USAGE;
+}
+
+static void notify(const char *state)
+{
+    char why[256];
+    if (vibd_notify(state, why, sizeof why))
+        vibd_log(VIBD_LOG_WARNING, "systemd notify %s: %s", state, why);
+}
+
+static void publish_status(vibd_daemon *d)
+{
+    json_t *st = vibd_daemon_status_json(d);
+    if (!st || json_object_set_new(st, "type", json_string("status"))) {
+        json_decref(st);
+        vibd_log(VIBD_LOG_ERROR, "status: out of memory");
+        return;
+    }
+    vibd_publisher_status(d->pub, st);
+    json_decref(st);
+}
+
+static int run(vibd_daemon *d)
+{
+    zmq_pollitem_t items[POLL_ITEMS];
+    size_t owner[POLL_ITEMS];   /* items[i] belongs to sources[owner[i]] (i >= 1) */
+    double next_status = vibd_clock_mono();
+    while (!vibd_signals_take_stop()) {
+        if (vibd_signals_take_reload()) {
+            notify("RELOADING=1");
+            vibd_daemon_reload(d);
+            notify("READY=1");
+        }
+        vibd_sink sink = vibd_daemon_sink(d);
+        double now = vibd_clock_mono();
+        if (now >= next_status) {
+            publish_status(d);
+            next_status = now + STATUS_PERIOD_S;
+        }
+        double deadline = next_status;
+        size_t n = 0;
+        items[n++] = (zmq_pollitem_t){.socket = vibd_query_socket(d->query), .events = ZMQ_POLLIN};
+        for (size_t s = 0; s < d->nsources; s++) {
+            vibd_source *src = d->sources[s];
+            if (src->ops->timer) {
+                double t = src->ops->timer(src, now, &sink);
+                if (t >= 0 && t < deadline)
+                    deadline = t;
+            }
+            size_t k = src->ops->poll_items(src, &items[n], VIBD_SOURCE_POLL_MAX);
+            for (size_t j = 0; j < k; j++)
+                owner[n + j] = s;
+            n += k;
+        }
+        long timeout = (long)((deadline - now) * 1000.0) + 1;
+        if (timeout > VIBD_POLL_MAX_MS)
+            timeout = VIBD_POLL_MAX_MS;
+        if (timeout < 0)
+            timeout = 0;
+        if (zmq_poll(items, (int)n, timeout) < 0) {
+            if (errno == EINTR)
+                continue;
+            vibd_log(VIBD_LOG_ERROR, "zmq_poll: %s", zmq_strerror(errno));
+            return EXIT_CONFIG;
+        }
+        if (items[0].revents & ZMQ_POLLIN)
+            vibd_query_ready(d->query, d);
+        for (size_t i = 1; i < n; i++)
+            if (items[i].revents) {
+                vibd_source *src = d->sources[owner[i]];
+                src->ops->ready(src, &items[i], &sink);
+            }
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -65,22 +158,38 @@ int main(int argc, char **argv)
         free(probs);
         return EXIT_CONFIG;
     }
-    int rc;
     if (vibd_config_load(path, cfg, probs) != VIB_OK) {
         for (size_t i = 0; i < probs->count; i++)
             fprintf(stderr, "%s\n", probs->items[i].text);
         if (probs->more)
             fprintf(stderr, "%s: %zu more problems not shown\n", path, probs->more);
-        rc = EXIT_CONFIG;
-    } else if (check) {
-        printf("config OK: %zu sources, %zu channels\n", cfg->nsources, cfg->nchannels);
-        rc = 0;
-    } else {
-        /* PLACEHOLDER: the main loop lands with the daemon */
-        fprintf(stderr, "vibd: %s is valid, but the daemon is not built yet\n", path);
-        rc = EXIT_CONFIG;
+        free(cfg);
+        free(probs);
+        return EXIT_CONFIG;
     }
-    free(cfg);
     free(probs);
+    if (check) {
+        printf("config OK: %zu sources, %zu channels\n", cfg->nsources, cfg->nchannels);
+        free(cfg);
+        return 0;
+    }
+
+    vibd_log_init();
+    if (vibd_signals_install()) {
+        vibd_log(VIBD_LOG_ERROR, "cannot install signal handlers: %s", strerror(errno));
+        free(cfg);
+        return EXIT_CONFIG;
+    }
+    static vibd_daemon d;   /* large: not on the stack */
+    vib_error err;
+    if (vibd_daemon_start(&d, path, cfg, &err)) {   /* takes cfg, also on failure */
+        vibd_log(VIBD_LOG_ERROR, "%s", err.msg);
+        return EXIT_CONFIG;
+    }
+    notify("READY=1");
+    int rc = run(&d);
+    notify("STOPPING=1");
+    vibd_log(VIBD_LOG_INFO, "stopping");
+    vibd_daemon_stop(&d);
     return rc;
 }

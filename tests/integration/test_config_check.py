@@ -137,12 +137,14 @@ def test_binary_garbage_gives_errors_not_a_crash(tmp_path):
     assert r.stderr.startswith(f"{p}:1: control character 0x00 at column 1\n")
 
 
-def test_running_without_check_is_not_built_yet(tmp_path):
+def test_running_with_an_endpoint_it_cannot_bind_exits_1(tmp_path):
+    # 192.0.2.0/24 (TEST-NET-1) is no local address: binding it fails at once.
     p = tmp_path / "ok.conf"
-    p.write_text("[daemon]\n")
+    p.write_text("[daemon]\nquery = tcp://192.0.2.1:5555\npublish = tcp://192.0.2.1:5556\n"
+                 "ingest = tcp://192.0.2.1:5557\n")
     r = run("-c", str(p))
     assert r.returncode == 1
-    assert "not built yet" in r.stderr
+    assert "publish = tcp://192.0.2.1:5556: cannot bind" in r.stderr
 
 
 @pytest.mark.parametrize("args", [[], ["--bogus"], ["-c"], ["--check"], ["-c", "a", "-c", "b"]])

@@ -1,0 +1,264 @@
+"""A small client of vibd (docs/protocol.md): queries, subscriptions and a
+sample producer, handing spectra back as numpy arrays.
+
+    import vibd_client
+    c = vibd_client.Client("tcp://127.0.0.1:5555", publish="tcp://127.0.0.1:5556")
+    print(c.list())
+    header, values, freqs = c.spectrum("accel_x")
+    for header, values, freqs in c.subscribe("accel_x", count=10):
+        ...
+    vibd_client.send_samples(["x", "y"], 25600.0, samples, endpoint="tcp://127.0.0.1:5557")
+
+Errors: an {"ok": false} reply raises ErrorReply (its text is the daemon's);
+no reply within the timeout raises NoDaemon naming the endpoint; a reply
+that breaks the protocol raises ProtocolError.  Needs pyzmq and numpy
+(Debian python3-zmq, python3-numpy).
+"""
+import json
+import math
+import time
+
+import numpy as np
+import zmq
+
+DEFAULT_QUERY = "tcp://127.0.0.1:5555"
+DEFAULT_PUBLISH = "tcp://127.0.0.1:5556"
+DEFAULT_INGEST = "tcp://127.0.0.1:5557"
+FRAME_MAX = 64 << 20          # bytes per received frame
+INGEST_PAYLOAD_MAX = 16 << 20
+
+
+class VibdError(Exception):
+    """Base of the errors this module raises."""
+
+
+class ErrorReply(VibdError):
+    """The daemon answered {"ok": false, "error": ...}."""
+
+
+class NoDaemon(VibdError):
+    """Nothing answered within the timeout."""
+
+
+class ProtocolError(VibdError):
+    """A reply or message that does not follow docs/protocol.md."""
+
+
+def _spectrum(header_frame, payload_frame):
+    """(header dict, float32 values, frequencies in Hz) from two frames."""
+    try:
+        header = json.loads(bytes(header_frame).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
+        raise ProtocolError(f"spectrum header is not JSON: {e}") from None
+    if not isinstance(header, dict):
+        raise ProtocolError("spectrum header is not a JSON object")
+    try:
+        lines, df = int(header["lines"]), float(header["df"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ProtocolError(f"spectrum header without a valid lines/df: {e}") from None
+    if len(payload_frame) != 4 * lines:
+        raise ProtocolError(f"spectrum payload of {len(payload_frame)} bytes for {lines} "
+                            f"lines (expected {4 * lines})")
+    values = np.frombuffer(bytes(payload_frame), dtype="<f4").copy()
+    return header, values, np.arange(lines) * df
+
+
+class Client:
+    """Queries on the ROUTER endpoint; subscribe() uses the PUB endpoint."""
+
+    def __init__(self, endpoint=DEFAULT_QUERY, publish=DEFAULT_PUBLISH, timeout=2.0,
+                 context=None):
+        self.endpoint = endpoint
+        self.publish = publish
+        self.timeout = timeout
+        self._ctx = context or zmq.Context.instance()
+
+    def request(self, req):
+        """Sends req (a dict); returns (reply dict, list of further frames)."""
+        # A fresh DEALER per request: a late reply to a timed-out request can
+        # never be taken for the answer to the next one.
+        sock = self._ctx.socket(zmq.DEALER)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.MAXMSGSIZE, FRAME_MAX)
+        try:
+            sock.connect(self.endpoint)
+            sock.send_multipart([b"", json.dumps(req).encode("utf-8")])
+            if not sock.poll(int(self.timeout * 1000)):
+                raise NoDaemon(f"no reply from {self.endpoint} within "
+                               f"{self.timeout * 1000:.0f} ms (is vibd running there?)")
+            frames = sock.recv_multipart(copy=True)
+        finally:
+            sock.close()
+        if frames and frames[0] == b"":
+            frames = frames[1:]
+        if not frames:
+            raise ProtocolError(f"{self.endpoint}: empty reply")
+        try:
+            reply = json.loads(frames[0].decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as e:
+            raise ProtocolError(f"{self.endpoint}: reply is not JSON: {e}") from None
+        if not isinstance(reply, dict) or not isinstance(reply.get("ok"), bool):
+            raise ProtocolError(f"{self.endpoint}: reply without a boolean \"ok\"")
+        if not reply["ok"]:
+            raise ErrorReply(str(reply.get("error", "(an error reply without a text)")))
+        return reply, frames[1:]
+
+    def _simple(self, req):
+        reply, _ = self.request(req)
+        reply.pop("ok", None)
+        return reply
+
+    def list(self):
+        """The channels: a list of dicts (name, source, state, fs, unit, ...)."""
+        return self._simple({"cmd": "list"})["channels"]
+
+    def status(self):
+        """The daemon's counters (a dict, as the daemon sends them)."""
+        return self._simple({"cmd": "status"})
+
+    def history(self, channel, count=10):
+        """The channel's last `count` spectra, oldest first: a list of
+        (header dict, float32 values, frequencies) tuples."""
+        reply, frames = self.request({"cmd": "history", "channel": channel, "count": count})
+        if len(frames) % 2:
+            raise ProtocolError(f"{self.endpoint}: history reply with {len(frames)} frames "
+                                f"after the JSON: expected header/payload pairs")
+        spectra = [_spectrum(frames[i], frames[i + 1]) for i in range(0, len(frames), 2)]
+        if reply.get("count", len(spectra)) != len(spectra):
+            raise ProtocolError(f"{self.endpoint}: history reply promises {reply['count']} "
+                                f"spectra, carries {len(spectra)}")
+        for h, _, _ in spectra:
+            if h.get("channel") != channel:
+                raise ProtocolError(f"{self.endpoint}: a spectrum of {h.get('channel')!r} "
+                                    f"in the history of {channel!r}")
+        return spectra
+
+    def spectrum(self, channel):
+        """The channel's latest spectrum: (header, float32 values, frequencies)."""
+        reply, frames = self.request({"cmd": "spectrum", "channel": channel})
+        if len(frames) != 2:
+            raise ProtocolError(f"{self.endpoint}: spectrum reply with {len(frames)} frames "
+                                f"after the JSON (expected header and payload)")
+        s = _spectrum(frames[0], frames[1])
+        if s[0].get("channel") != channel:
+            raise ProtocolError(f"{self.endpoint}: asked for {channel!r}, got "
+                                f"{s[0].get('channel')!r}")
+        return s
+
+    def replay(self, path, pace="realtime", channels=None):
+        """Replays path (relative to the daemon's recordings directory);
+        pace: "realtime", "max" or a speed factor; channels: {index: name}."""
+        req = {"cmd": "replay", "path": path, "pace": pace}
+        if channels is not None:
+            req["channels"] = {str(int(k)): v for k, v in channels.items()}
+        return self._simple(req)
+
+    def reset(self, channel):
+        """Restarts the channel's averaging."""
+        return self._simple({"cmd": "reset", "channel": channel})
+
+    def subscribe(self, channel=None, count=None, seconds=None, timeout=None):
+        """Yields (header, float32 values, frequencies) per published spectrum
+        of channel (None: every channel) until count spectra or seconds have
+        passed (None: for ever).  Raises NoDaemon when nothing at all, not
+        even the once-a-second status, arrives within timeout (default: the
+        client's timeout)."""
+        timeout = self.timeout if timeout is None else timeout
+        sock = self._ctx.socket(zmq.SUB)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.MAXMSGSIZE, FRAME_MAX)
+        topic = "spectrum/" + (channel or "")
+        sock.setsockopt(zmq.SUBSCRIBE, topic.encode("utf-8"))
+        sock.setsockopt(zmq.SUBSCRIBE, b"status")
+        sock.connect(self.publish)
+        start = time.monotonic()
+        heard, shown = False, 0
+        try:
+            while count is None or shown < count:
+                limits = []
+                if seconds is not None:
+                    limits.append(start + seconds)
+                if not heard:
+                    limits.append(start + timeout)
+                wait = None
+                if limits:
+                    wait = min(limits) - time.monotonic()
+                    if wait <= 0:
+                        if not heard:
+                            raise NoDaemon(f"nothing published at {self.publish} within "
+                                           f"{timeout * 1000:.0f} ms (is vibd running there?)")
+                        return
+                if not sock.poll(None if wait is None else max(1, math.ceil(wait * 1000))):
+                    continue
+                frames = sock.recv_multipart()
+                heard = True
+                if not frames[0].startswith(b"spectrum/"):
+                    continue
+                if len(frames) != 3:
+                    raise ProtocolError(f"{self.publish}: spectrum message of {len(frames)} "
+                                        f"frames (expected 3)")
+                s = _spectrum(frames[1], frames[2])
+                # Subscriptions match prefixes: spectrum/x also brings spectrum/x2.
+                if channel is not None and s[0].get("channel") != channel:
+                    continue
+                shown += 1
+                yield s
+        finally:
+            sock.close()
+
+
+def send_samples(channel_names, fs, samples, endpoint=DEFAULT_INGEST, unit="", scale=1.0,
+                 seq=0, t0=None, block=4096, timeout=5.0, context=None):
+    """Pushes samples (frames x channels, or 1-D for one channel) to the
+    ingest endpoint as float32 messages of `block` frames, seq counting from
+    `seq`; t0: the time of the first sample (default now).  Waits for
+    delivery; raises NoDaemon when no daemon takes a message (or the last
+    ones) within timeout.  Returns the next seq."""
+    names = [channel_names] if isinstance(channel_names, str) else list(channel_names)
+    data = np.asarray(samples, dtype=np.float64)
+    if data.ndim == 1:
+        data = data[:, None]
+    if data.ndim != 2 or data.shape[1] != len(names):
+        raise ValueError(f"samples of shape {np.shape(samples)} for {len(names)} channels")
+    if not (fs > 0 and math.isfinite(fs)):
+        raise ValueError(f"fs = {fs}: must be a positive finite number")
+    if block < 1 or block * len(names) * 4 > INGEST_PAYLOAD_MAX:
+        raise ValueError(f"block = {block}: 1 .. {INGEST_PAYLOAD_MAX // (4 * len(names))} "
+                         f"frames for {len(names)} channels")
+    t0 = time.time() if t0 is None else t0
+    ctx = context or zmq.Context.instance()
+    sock = ctx.socket(zmq.PUSH)
+    ms = int(timeout * 1000)
+    # IMMEDIATE: nothing queues before the daemon is connected, so a missing
+    # daemon shows as a send timeout instead of messages lost in a queue.
+    sock.setsockopt(zmq.IMMEDIATE, 1)
+    sock.setsockopt(zmq.SNDTIMEO, ms)
+    sock.setsockopt(zmq.LINGER, ms)
+    try:
+        sock.connect(endpoint)
+        trackers = []
+        for first in range(0, data.shape[0], block):
+            chunk = data[first:first + block]
+            header = {"channels": names, "fs": float(fs), "format": "f32le",
+                      "scale": float(scale), "unit": unit, "seq": seq,
+                      "t0": t0 + first / fs}
+            try:
+                trackers.append(sock.send_multipart(
+                    [json.dumps(header).encode("utf-8"), chunk.astype("<f4").tobytes()],
+                    copy=False, track=True))
+            except zmq.Again:
+                raise NoDaemon(f"{endpoint}: no daemon took message {seq} within "
+                               f"{ms} ms (is vibd running there?)") from None
+            seq += 1
+        # A tracked message is done once libzmq has handed it to the connection.
+        deadline = time.monotonic() + timeout
+        for t in trackers:
+            left = deadline - time.monotonic()
+            try:
+                t.wait(max(left, 0.001))
+            except zmq.NotDone:
+                raise NoDaemon(f"{endpoint}: messages still undelivered after "
+                               f"{ms} ms") from None
+    finally:
+        sock.close()
+    return seq

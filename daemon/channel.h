@@ -1,0 +1,122 @@
+/* One channel: its name and stream (source, fs, unit), its analyzer, the
+ * sequence number of its spectra, the ring of its last `history` published
+ * spectra, and its counters.  Everything the per-block path touches is
+ * allocated here, at creation or at a restart: pushing samples allocates
+ * nothing.
+ *
+ * Accounting: samples_in = analysed + pending + dropped (by reason), where
+ * analysed = samples that reached a block, pending = samples waiting in the
+ * analyzer for their block.  A restart (fs or unit change, new settings on
+ * SIGHUP) drops the pending samples, counted as "restart". */
+#ifndef VIBD_CHANNEL_H
+#define VIBD_CHANNEL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <jansson.h>
+
+#include "analyzer.h"
+#include "config.h"
+#include "ingest_msg.h"
+#include "publisher.h"
+#include "spectrum_msg.h"
+
+typedef enum {
+    VIBD_CH_WAITING,      /* no samples yet (or its rate is not known yet) */
+    VIBD_CH_RUNNING,      /* samples arrive and are analysed */
+    VIBD_CH_ERROR,        /* no analyzer can be made for its stream: see last_error */
+    VIBD_CH_UNSUPPORTED,  /* its source type is not built yet */
+} vibd_channel_state;
+
+const char *vibd_channel_state_name(vibd_channel_state s);
+
+typedef struct {
+    vib_spectrum_header header;
+    uint8_t *payload;                 /* 4 * header.lines bytes, float32 LE */
+} vibd_spectrum_slot;
+
+typedef struct {
+    uint64_t samples_in;              /* every sample handed to the channel */
+    uint64_t dropped_restart;         /* pending when the analysis restarted */
+    uint64_t dropped_no_analyzer;     /* arrived while no analyzer could be made */
+    uint64_t analysed_before;         /* analysed by analyzers since replaced */
+    vib_analyzer_stats before;        /* counters of analyzers since replaced */
+    uint64_t messages;                /* ingest messages that carried samples for it */
+    uint64_t seq_gaps, messages_lost, seq_backwards;
+    uint64_t restarts;
+    uint64_t errors;
+} vibd_channel_counters;
+
+#define VIBD_TEXT_LEN 512
+
+typedef struct vibd_channel {
+    char name[VIB_CHANNEL_NAME_MAX + 1];
+    char source[VIBD_NAME_MAX + 1];   /* its [source], or "ingest" */
+    bool configured;                  /* from a [channel] section (else auto-created) */
+    vibd_analysis analysis;           /* effective settings */
+    char unit[VIB_UNIT_MAX + 1];      /* of the samples */
+    double fs;                        /* Hz; 0 until known */
+    double t_origin;                  /* s (Unix or file time) of sample index 0 */
+    bool have_origin;
+    vibd_channel_state state;
+    vib_analyzer *an;                 /* NULL until fs is known */
+    size_t lines;                     /* n/2 + 1 */
+    unsigned hist_cap, hist_count, hist_next;
+    vibd_spectrum_slot *hist;
+    uint8_t *hist_payloads;
+    uint64_t seq;                     /* of the next spectrum published */
+    vib_seq_tracker seq_track;        /* ingest message order */
+    vibd_channel_counters c;
+    char last_error[VIBD_TEXT_LEN];
+    char last_restart[VIBD_TEXT_LEN];
+    vibd_publisher *pub;              /* set for the duration of a push */
+} vibd_channel;
+
+/* fs = 0: not known yet (the source will tell). */
+vibd_channel *vibd_channel_create(const char *name, const char *source, bool configured,
+                                  const vibd_analysis *a, const char *unit, double fs,
+                                  vib_error *err);
+void vibd_channel_destroy(vibd_channel *ch);
+
+/* The stream's rate and unit as a source reports them.  The first call makes
+ * the analyzer; a change on a live channel restarts its analysis (reported
+ * in last_restart and the log).  An error leaves the channel in state error. */
+int vibd_channel_set_stream(vibd_channel *ch, double fs, const char *unit, vib_error *err);
+
+/* New settings (SIGHUP): restart with them, history cleared if n changed. */
+int vibd_channel_reconfigure(vibd_channel *ch, const vibd_analysis *a, const char *why,
+                             vib_error *err);
+
+/* The time of the next sample to be pushed is t (s). */
+void vibd_channel_set_time(vibd_channel *ch, double t);
+
+/* Pushes count samples x[0], x[stride], ...; completed spectra go into the
+ * history and out through pub. */
+void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
+                       vibd_publisher *pub);
+
+/* Samples lost before the analyzer (no analyzer, ...): counted by reason. */
+void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples);
+
+/* Restart averaging (query reset). */
+void vibd_channel_reset(vibd_channel *ch);
+
+/* Records an error (counted, the text kept for status). */
+void vibd_channel_error(vibd_channel *ch, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* History: how many spectra are kept; slot i of them, 0 = the oldest. */
+unsigned vibd_channel_history_count(const vibd_channel *ch);
+const vibd_spectrum_slot *vibd_channel_history_at(const vibd_channel *ch, unsigned i);
+
+/* Samples waiting in the analyzer for their block; samples analysed. */
+uint64_t vibd_channel_pending(const vibd_channel *ch);
+uint64_t vibd_channel_analysed(const vibd_channel *ch);
+
+/* For the list and status replies; NULL when out of memory. */
+json_t *vibd_channel_list_json(const vibd_channel *ch);
+json_t *vibd_channel_status_json(const vibd_channel *ch);
+
+#endif

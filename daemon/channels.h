@@ -1,0 +1,38 @@
+/* The channel registry: lookup by name, the configured channels kept in step
+ * with the config (at start and on SIGHUP), and channels created on demand
+ * for ingest with the [analysis] defaults when auto_channels is on.  The
+ * count is bounded (VIBD_CHANNELS_MAX); a full registry refuses new names. */
+#ifndef VIBD_CHANNELS_H
+#define VIBD_CHANNELS_H
+
+#include <stddef.h>
+
+#include "channel.h"
+#include "config.h"
+#include "error.h"
+
+#define VIBD_CHANNELS_MAX 512   /* configured (<= 256) plus auto-created */
+
+typedef struct vibd_channels vibd_channels;
+
+vibd_channels *vibd_channels_create(void);
+void vibd_channels_destroy(vibd_channels *r);
+
+size_t vibd_channels_count(const vibd_channels *r);
+vibd_channel *vibd_channels_at(const vibd_channels *r, size_t i);   /* in creation order */
+vibd_channel *vibd_channels_find(const vibd_channels *r, const char *name);
+
+/* The channel an ingest-like source (named source) may feed: an existing one
+ * not bound to a configured source, or a new one with cfg's defaults when
+ * auto_channels is on.  NULL with a reason otherwise. */
+vibd_channel *vibd_channels_for_stream(vibd_channels *r, const char *name, const char *source,
+                                       const vibd_config *cfg, vib_error *err);
+
+/* Brings the configured channels in line with cfg (old: the config running
+ * until now, NULL at start): unchanged ones keep their state, changed ones
+ * restart, removed ones go, new ones come; auto-created channels restart if
+ * the [analysis] defaults changed.  Failures are per channel (logged, kept in
+ * its last_error); returns how many failed. */
+size_t vibd_channels_apply(vibd_channels *r, const vibd_config *old, const vibd_config *cfg);
+
+#endif

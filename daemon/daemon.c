@@ -1,0 +1,151 @@
+#include "daemon.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <zmq.h>
+
+#include "clock.h"
+#include "ingest.h"
+#include "log.h"
+#include "zsock.h"
+
+static void destroy_sources(vibd_daemon *d, size_t from)
+{
+    for (size_t i = from; i < d->nsources; i++) {
+        vibd_source_destroy(d->sources[i]);
+        d->sources[i] = NULL;
+    }
+    d->nsources = from;
+}
+
+/* One source per [source] section, after ingest. */
+static void create_sources(vibd_daemon *d)
+{
+    for (size_t i = 0; i < d->cfg->nsources && d->nsources < VIBD_DAEMON_SOURCES; i++) {
+        vib_error err;
+        vibd_source *s = vibd_source_create(&d->cfg->sources[i], d->zctx, &err);
+        if (!s) {
+            vibd_log(VIBD_LOG_ERROR, "%s", err.msg);
+            continue;
+        }
+        d->sources[d->nsources++] = s;
+    }
+}
+
+static void bound_endpoint(void *sock, char *out)
+{
+    if (vibd_zsock_last_endpoint(sock, out, VIBD_TEXT_SIZE))
+        out[0] = 0;
+}
+
+int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_error *err)
+{
+    memset(d, 0, sizeof *d);
+    snprintf(d->config_path, sizeof d->config_path, "%s", path);
+    d->cfg = cfg;
+    d->next = malloc(sizeof *d->next);
+    d->probs = malloc(sizeof *d->probs);
+    d->zctx = zmq_ctx_new();
+    d->channels = vibd_channels_create();
+    if (!d->next || !d->probs || !d->zctx || !d->channels) {
+        vib_fail(err, VIB_ENOMEM, "out of memory starting the daemon");
+        vibd_daemon_stop(d);
+        return VIB_ENOMEM;
+    }
+    vibd_log_set_level(cfg->daemon.log_level);
+    d->started_mono = vibd_clock_mono();
+    d->started_unix = vibd_clock_unix();
+    const vibd_daemon_config *dc = &cfg->daemon;
+    if (!(d->pub = vibd_publisher_create(d->zctx, dc->publish, err)) ||
+        !(d->query = vibd_query_create(d->zctx, dc->query, err)) ||
+        !(d->sources[0] = vibd_ingest_create(d->zctx, dc->ingest, err))) {
+        vibd_daemon_stop(d);
+        return err->code ? err->code : VIB_EINVAL;
+    }
+    d->nsources = 1;
+    bound_endpoint(vibd_query_socket(d->query), d->endpoints[0]);
+    snprintf(d->endpoints[1], VIBD_TEXT_SIZE, "%s", vibd_publisher_endpoint(d->pub));
+    snprintf(d->endpoints[2], VIBD_TEXT_SIZE, "%s", dc->ingest);
+    vibd_log(VIBD_LOG_INFO, "query %s, publish %s, ingest %s", dc->query, dc->publish,
+             dc->ingest);
+    create_sources(d);
+    vibd_channels_apply(d->channels, NULL, cfg);
+    vibd_log(VIBD_LOG_INFO, "running %s: %zu sources, %zu channels configured, auto_channels %s",
+             path, cfg->nsources, cfg->nchannels, dc->auto_channels ? "on" : "off");
+    return VIB_OK;
+}
+
+/* Endpoints stay bound as they are: rebinding would drop every peer's
+ * connection and could fail half-way; a change needs a restart. */
+static void keep_endpoints(vibd_daemon *d, vibd_config *next)
+{
+    static const char *roles[] = {"query", "publish", "ingest"};
+    char *now[] = {d->cfg->daemon.query, d->cfg->daemon.publish, d->cfg->daemon.ingest};
+    char *want[] = {next->daemon.query, next->daemon.publish, next->daemon.ingest};
+    d->reload_note[0] = 0;
+    for (int i = 0; i < 3; i++) {
+        if (!strcmp(now[i], want[i]))
+            continue;
+        snprintf(d->reload_note, sizeof d->reload_note,
+                 "[daemon] %s = %.200s: not applied on reload, still bound to %.200s "
+                 "(restart vibd to change it)", roles[i], want[i], now[i]);
+        vibd_log(VIBD_LOG_WARNING, "%s: %s", d->config_path, d->reload_note);
+        memcpy(want[i], now[i], VIBD_TEXT_SIZE);
+    }
+}
+
+void vibd_daemon_reload(vibd_daemon *d)
+{
+    vibd_log(VIBD_LOG_INFO, "SIGHUP: reading %s again", d->config_path);
+    if (vibd_config_load(d->config_path, d->next, d->probs) != VIB_OK) {
+        d->reload_failures++;
+        for (size_t i = 0; i < d->probs->count; i++)
+            vibd_log(VIBD_LOG_ERROR, "%s", d->probs->items[i].text);
+        if (d->probs->more)
+            vibd_log(VIBD_LOG_ERROR, "%s: %zu more problems not shown", d->config_path,
+                     d->probs->more);
+        snprintf(d->last_reload_error, sizeof d->last_reload_error,
+                 "%zu problem%s in the new configuration, the first: %.600s; the previous "
+                 "configuration runs on", d->probs->count + d->probs->more,
+                 d->probs->count + d->probs->more == 1 ? "" : "s",
+                 d->probs->count ? d->probs->items[0].text : "?");
+        vibd_log(VIBD_LOG_ERROR, "%s", d->last_reload_error);
+        return;
+    }
+    keep_endpoints(d, d->next);
+    vibd_config *old = d->cfg;
+    d->cfg = d->next;
+    d->next = old;
+    vibd_log_set_level(d->cfg->daemon.log_level);
+    /* Sources first (a stand-in costs nothing to remake), then the channels
+     * compared setting by setting. */
+    destroy_sources(d, 1);
+    create_sources(d);
+    size_t failed = vibd_channels_apply(d->channels, old, d->cfg);
+    d->reloads++;
+    d->last_reload_error[0] = 0;
+    vibd_log(VIBD_LOG_INFO, "reloaded %s: %zu sources, %zu channels configured%s",
+             d->config_path, d->cfg->nsources, d->cfg->nchannels,
+             failed ? " (some channels failed: see above)" : "");
+}
+
+void vibd_daemon_stop(vibd_daemon *d)
+{
+    destroy_sources(d, 0);
+    vibd_query_destroy(d->query);
+    vibd_publisher_destroy(d->pub);
+    vibd_channels_destroy(d->channels);
+    if (d->zctx)
+        zmq_ctx_term(d->zctx);   /* every socket has LINGER 0: returns at once */
+    free(d->cfg);
+    free(d->next);
+    free(d->probs);
+    memset(d, 0, sizeof *d);
+}
+
+vibd_sink vibd_daemon_sink(vibd_daemon *d)
+{
+    return (vibd_sink){.channels = d->channels, .pub = d->pub, .cfg = d->cfg};
+}

@@ -1,0 +1,53 @@
+/* The running daemon: its configuration, sockets, sources and channels, and
+ * its life cycle: start (bind, create channels), reload (SIGHUP), stop.  The
+ * main loop in main.c drives it. */
+#ifndef VIBD_DAEMON_H
+#define VIBD_DAEMON_H
+
+#include <stdint.h>
+
+#include <jansson.h>
+
+#include "channels.h"
+#include "config.h"
+#include "publisher.h"
+#include "query.h"
+#include "source.h"
+
+#define VIBD_DAEMON_SOURCES (VIBD_MAX_SOURCES + 1)   /* [0] is ingest */
+
+typedef struct vibd_daemon {
+    char config_path[4096];
+    vibd_config *cfg;                  /* running */
+    vibd_config *next;                 /* a reload is read into this one */
+    vibd_config_problems *probs;
+    void *zctx;
+    vibd_publisher *pub;
+    vibd_query *query;
+    vibd_channels *channels;
+    vibd_source *sources[VIBD_DAEMON_SOURCES];
+    size_t nsources;
+    char endpoints[3][VIBD_TEXT_SIZE]; /* query, publish, ingest as bound */
+    double started_mono, started_unix;
+    uint64_t reloads, reload_failures;
+    char last_reload_error[1024];
+    char reload_note[VIBD_TEXT_LEN];   /* what a reload did not apply */
+} vibd_daemon;
+
+/* cfg: a loaded configuration, taken over.  On failure (an endpoint cannot be
+ * bound, ...) the reason names the endpoint and everything is released. */
+int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_error *err);
+
+/* SIGHUP: read the file again; a broken one is logged and refused (the old
+ * configuration runs on).  Endpoint changes are not applied (logged). */
+void vibd_daemon_reload(vibd_daemon *d);
+
+void vibd_daemon_stop(vibd_daemon *d);
+
+vibd_sink vibd_daemon_sink(vibd_daemon *d);
+
+/* The status (query status, PUB status) and list members; NULL: no memory. */
+json_t *vibd_daemon_status_json(const vibd_daemon *d);
+json_t *vibd_daemon_list_json(const vibd_daemon *d);
+
+#endif

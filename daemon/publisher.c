@@ -1,0 +1,106 @@
+#include "publisher.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <zmq.h>
+
+#include "log.h"
+#include "msg_json.h"
+#include "zsock.h"
+
+struct vibd_publisher {
+    void *sock;
+    char endpoint[VIBD_TEXT_SIZE];
+    vibd_publisher_stats stats;
+    vibd_log_limit limit;
+    char header[VIBD_HEADER_BUF];
+};
+
+vibd_publisher *vibd_publisher_create(void *zctx, const char *endpoint, vib_error *err)
+{
+    vibd_publisher *p = calloc(1, sizeof *p);
+    if (!p) {
+        vib_fail(err, VIB_ENOMEM, "publish %s: out of memory", endpoint);
+        return NULL;
+    }
+    snprintf(p->endpoint, sizeof p->endpoint, "%s", endpoint);
+    /* A PUB socket receives only subscriptions: a small limit is plenty. */
+    p->sock = vibd_zsock_bind(zctx, ZMQ_PUB, "publish", endpoint, 4096, err);
+    if (!p->sock) {
+        free(p);
+        return NULL;
+    }
+    return p;
+}
+
+void vibd_publisher_destroy(vibd_publisher *p)
+{
+    if (!p)
+        return;
+    vibd_zsock_close(p->sock);
+    free(p);
+}
+
+/* All frames or none: a PUB socket queues a multipart message whole or drops
+ * it whole at the high-water mark, and DONTWAIT keeps us from blocking. */
+static int send3(vibd_publisher *p, const char *topic, const void *h, size_t hlen,
+                 const void *payload, size_t plen)
+{
+    if (zmq_send(p->sock, topic, strlen(topic), ZMQ_SNDMORE | ZMQ_DONTWAIT) < 0 ||
+        zmq_send(p->sock, h, hlen, ZMQ_SNDMORE | ZMQ_DONTWAIT) < 0 ||
+        zmq_send(p->sock, payload, plen, ZMQ_DONTWAIT) < 0) {
+        p->stats.send_errors++;
+        vibd_log_limited(&p->limit, VIBD_LOG_WARNING, "publish %s: %s: %s", p->endpoint, topic,
+                         zmq_strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
+                             const void *payload, size_t len)
+{
+    char topic[VIB_SPECTRUM_TOPIC_MAX];
+    size_t hlen;
+    vib_error err;
+    if (vib_spectrum_topic(h->channel, topic, sizeof topic, &err) ||
+        vib_spectrum_header_encode(h, NULL, p->header, sizeof p->header, &hlen, &err)) {
+        p->stats.encode_errors++;
+        vibd_log_limited(&p->limit, VIBD_LOG_ERROR, "publish: channel %s: %s", h->channel,
+                         err.msg);
+        return;
+    }
+    if (send3(p, topic, p->header, hlen, payload, len) == 0)
+        p->stats.spectra++;
+}
+
+void vibd_publisher_status(vibd_publisher *p, const json_t *status)
+{
+    size_t len;
+    vib_error err;
+    if (vib_json_dump_buf(status, p->header, sizeof p->header, &len, &err)) {
+        /* Too large for the buffer (hundreds of channels): dump into the heap,
+         * once a second is no hot path. */
+        char *big = vib_json_dump_alloc(status, &len, &err);
+        if (!big) {
+            p->stats.encode_errors++;
+            vibd_log_limited(&p->limit, VIBD_LOG_ERROR, "publish: status: %s", err.msg);
+            return;
+        }
+        if (send3(p, "status", big, len, "", 0) == 0)
+            p->stats.status++;
+        free(big);
+        return;
+    }
+    if (send3(p, "status", p->header, len, "", 0) == 0)
+        p->stats.status++;
+}
+
+void vibd_publisher_stats_get(const vibd_publisher *p, vibd_publisher_stats *out)
+{
+    *out = p->stats;
+}
+
+const char *vibd_publisher_endpoint(const vibd_publisher *p) { return p->endpoint; }

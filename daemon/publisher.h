@@ -1,0 +1,39 @@
+/* The PUB socket: spectra as "spectrum/<channel>", JSON header, float32
+ * payload; the daemon's status as "status", JSON, empty payload (every PUB
+ * message has three frames).  Sending never blocks: a subscriber that does
+ * not read loses messages at its high-water mark (libzmq's PUB), nobody else
+ * does.  The header is encoded into a buffer preallocated here, so
+ * publishing a spectrum allocates nothing of ours. */
+#ifndef VIBD_PUBLISHER_H
+#define VIBD_PUBLISHER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <jansson.h>
+
+#include "error.h"
+#include "spectrum_msg.h"
+
+typedef struct vibd_publisher vibd_publisher;
+
+/* Binds a PUB socket on endpoint (a zmq context of the caller). */
+vibd_publisher *vibd_publisher_create(void *zctx, const char *endpoint, vib_error *err);
+void vibd_publisher_destroy(vibd_publisher *p);
+
+/* payload: 4 * h->lines bytes, already float32 little-endian. */
+void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
+                             const void *payload, size_t len);
+void vibd_publisher_status(vibd_publisher *p, const json_t *status);
+
+typedef struct {
+    uint64_t spectra, status, send_errors, encode_errors;
+} vibd_publisher_stats;
+
+void vibd_publisher_stats_get(const vibd_publisher *p, vibd_publisher_stats *out);
+const char *vibd_publisher_endpoint(const vibd_publisher *p);
+
+/* The header buffer: the query server encodes into it too (same bytes). */
+#define VIBD_HEADER_BUF 65536
+
+#endif

@@ -1,0 +1,291 @@
+#include "query.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <limits.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <zmq.h>
+
+#include "channel.h"
+#include "daemon.h"
+#include "log.h"
+#include "msg_json.h"
+#include "query_msg.h"
+#include "zsock.h"
+
+
+struct vibd_query {
+    void *sock;
+    char endpoint[VIBD_TEXT_SIZE];
+    vibd_query_stats stats;
+    char last_error[VIBD_TEXT_LEN];
+    vibd_log_limit limit;
+    vib_query req;                     /* the request at hand */
+};
+
+vibd_query *vibd_query_create(void *zctx, const char *endpoint, vib_error *err)
+{
+    vibd_query *q = calloc(1, sizeof *q);
+    if (!q) {
+        vib_fail(err, VIB_ENOMEM, "query %s: out of memory", endpoint);
+        return NULL;
+    }
+    snprintf(q->endpoint, sizeof q->endpoint, "%s", endpoint);
+    q->sock = vibd_zsock_bind(zctx, ZMQ_ROUTER, "query", endpoint, VIBD_QUERY_FRAME_MAX, err);
+    if (!q->sock) {
+        free(q);
+        return NULL;
+    }
+    return q;
+}
+
+void vibd_query_destroy(vibd_query *q)
+{
+    if (!q)
+        return;
+    vibd_zsock_close(q->sock);
+    free(q);
+}
+
+void *vibd_query_socket(vibd_query *q) { return q->sock; }
+
+void vibd_query_stats_get(const vibd_query *q, vibd_query_stats *out) { *out = q->stats; }
+
+const char *vibd_query_last_error(const vibd_query *q) { return q->last_error; }
+
+/* The reply under way: envelope first, then frames; every frame but the last
+ * goes with SNDMORE.  A frame that cannot be queued (the peer's queue is full)
+ * ends the reply: libzmq then drops the partial message as a whole. */
+typedef struct {
+    vibd_query *q;
+    const void *id;
+    size_t id_len;
+    bool delimiter;
+    bool failed;
+} reply;
+
+static void send_frame(reply *r, const void *data, size_t len, bool more)
+{
+    if (r->failed)
+        return;
+    if (zmq_send(r->q->sock, data, len, (more ? ZMQ_SNDMORE : 0) | ZMQ_DONTWAIT) < 0) {
+        r->failed = true;
+        r->q->stats.replies_dropped++;
+    }
+}
+
+static void begin(reply *r)
+{
+    send_frame(r, r->id, r->id_len, true);
+    if (r->delimiter)
+        send_frame(r, "", 0, true);
+}
+
+static void send_json(reply *r, char *text, size_t len, bool more)
+{
+    if (!text) {
+        /* Out of memory: still answer, with a static text. */
+        static const char oom[] = "{\"ok\":false,\"error\":\"out of memory\"}";
+        send_frame(r, oom, sizeof oom - 1, false);
+        return;
+    }
+    send_frame(r, text, len, more);
+    free(text);
+}
+
+static void reply_error(reply *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+static void reply_error(reply *r, const char *fmt, ...)
+{
+    vibd_query *q = r->q;
+    char msg[VIBD_TEXT_LEN];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    q->stats.errors++;
+    snprintf(q->last_error, sizeof q->last_error, "%s", msg);
+    vibd_log_limited(&q->limit, VIBD_LOG_INFO, "query %s: %s", q->endpoint, msg);
+    size_t len;
+    char *text = vib_reply_error(msg, &len);
+    begin(r);
+    send_json(r, text, len, false);
+}
+
+/* fields: taken over (decref'd here). */
+static void reply_ok(reply *r, json_t *fields, bool more)
+{
+    if (!fields) {
+        reply_error(r, "out of memory building the reply");
+        return;
+    }
+    size_t len;
+    char *text = vib_reply_ok(fields, &len);
+    json_decref(fields);
+    begin(r);
+    send_json(r, text, len, more);
+}
+
+static vibd_channel *channel_or_error(reply *r, vibd_daemon *d)
+{
+    const vib_query *req = &r->q->req;
+    vibd_channel *ch = vibd_channels_find(d->channels, req->channel);
+    if (!ch)
+        reply_error(r, "%s: unknown channel '%s'", vib_query_cmd_name(req->cmd), req->channel);
+    return ch;
+}
+
+/* Header and payload frames of `count` spectra, oldest first, after
+ * {"ok":true,"channel":...,"count":K}. */
+static void reply_spectra(reply *r, const vibd_channel *ch, unsigned count)
+{
+    unsigned have = vibd_channel_history_count(ch);
+    if (count > have)
+        count = have;
+    json_t *f = json_pack("{s:s,s:I}", "channel", ch->name, "count", (json_int_t)count);
+    reply_ok(r, f, count > 0);
+    for (unsigned i = have - count; i < have && !r->failed; i++) {
+        const vibd_spectrum_slot *s = vibd_channel_history_at(ch, i);
+        size_t len;
+        vib_error err;
+        char *h = vib_spectrum_header_encode_alloc(&s->header, NULL, &len, &err);
+        if (!h) {
+            /* The reply is under way: end it with what it promised, so the
+             * client's frame count never disagrees with the reply. */
+            static const char none[] = "{}";
+            send_frame(r, none, 2, true);
+        } else {
+            send_frame(r, h, len, true);
+            free(h);
+        }
+        send_frame(r, s->payload, s->header.lines * 4, i + 1 < have);
+    }
+}
+
+/* Replay paths must resolve (symlinks followed) to a file inside recordings. */
+static int replay_path_check(reply *r, vibd_daemon *d, const char *path)
+{
+    const char *dir = d->cfg->daemon.recordings;
+    char root[PATH_MAX], full[PATH_MAX * 2], real[PATH_MAX];
+    if (!realpath(dir, root)) {
+        reply_error(r, "replay: the recordings directory '%s' is not there: %s", dir,
+                    strerror(errno));
+        return -1;
+    }
+    snprintf(full, sizeof full, "%s/%s", root, path);
+    if (!realpath(full, real)) {
+        reply_error(r, "replay: '%s': %s (in the recordings directory '%s')", path,
+                    strerror(errno), dir);
+        return -1;
+    }
+    size_t n = strlen(root);
+    if (strncmp(real, root, n) || real[n] != '/') {
+        reply_error(r, "replay: '%s' leads out of the recordings directory '%s'", path, dir);
+        return -1;
+    }
+    return 0;
+}
+
+static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
+{
+    vibd_query *q = r->q;
+    vib_query *req = &q->req;
+    vib_error err;
+    if (vib_query_parse(buf, len, req, &err)) {
+        reply_error(r, "%s", err.msg);
+        return;
+    }
+    vibd_channel *ch;
+    switch (req->cmd) {
+    case VIB_QUERY_LIST:
+        reply_ok(r, vibd_daemon_list_json(d), false);
+        return;
+    case VIB_QUERY_STATUS:
+        reply_ok(r, vibd_daemon_status_json(d), false);
+        return;
+    case VIB_QUERY_SPECTRUM:
+        if (!(ch = channel_or_error(r, d)))
+            return;
+        if (!vibd_channel_history_count(ch)) {
+            reply_error(r, "spectrum: channel '%s' has no spectrum yet (state %s)", ch->name,
+                        vibd_channel_state_name(ch->state));
+            return;
+        }
+        reply_spectra(r, ch, 1);
+        return;
+    case VIB_QUERY_HISTORY:
+        if ((ch = channel_or_error(r, d)))
+            reply_spectra(r, ch, req->count);
+        return;
+    case VIB_QUERY_RESET:
+        if (!(ch = channel_or_error(r, d)))
+            return;
+        vibd_channel_reset(ch);
+        vibd_log(VIBD_LOG_INFO, "channel %s: averaging reset by a query", ch->name);
+        reply_ok(r, json_pack("{s:s}", "channel", ch->name), false);
+        return;
+    case VIB_QUERY_REPLAY:
+        if (replay_path_check(r, d, req->path))
+            return;
+        /* PLACEHOLDER: replay starts a file source; file sources come next. */
+        reply_error(r, "replay: file sources are not built yet");
+        return;
+    case VIB_QUERY_CMD_COUNT:
+        break;
+    }
+    reply_error(r, "internal: command %d not served", (int)req->cmd);
+}
+
+/* Reads one whole message: routing id, then up to two frames kept (an
+ * optional empty delimiter and the request); more frames are counted. */
+static bool serve_one(vibd_query *q, vibd_daemon *d)
+{
+    zmq_msg_t f[3];
+    for (int i = 0; i < 3; i++)
+        zmq_msg_init(&f[i]);
+    if (zmq_msg_recv(&f[0], q->sock, ZMQ_DONTWAIT) < 0) {
+        for (int i = 0; i < 3; i++)
+            zmq_msg_close(&f[i]);
+        return false;
+    }
+    size_t nframes = 1;
+    bool more = zmq_msg_more(&f[0]);
+    while (more) {
+        zmq_msg_t extra, *into = nframes < 3 ? &f[nframes] : &extra;
+        if (into == &extra)
+            zmq_msg_init(&extra);
+        more = false;
+        if (zmq_msg_recv(into, q->sock, 0) >= 0) {
+            nframes++;
+            more = zmq_msg_more(into);
+        }
+        if (into == &extra)
+            zmq_msg_close(&extra);
+    }
+    q->stats.requests++;
+    reply r = {.q = q, .id = zmq_msg_data(&f[0]), .id_len = zmq_msg_size(&f[0])};
+    /* [id, request] from a DEALER; [id, "", request] from a REQ. */
+    size_t body = 1;
+    if (nframes >= 3 && zmq_msg_size(&f[1]) == 0) {
+        r.delimiter = true;
+        body = 2;
+    }
+    if (nframes - body != 1)
+        reply_error(&r, "request of %zu frames: expected one JSON frame (after the envelope)",
+                    nframes - body);
+    else
+        serve(&r, d, zmq_msg_data(&f[body]), zmq_msg_size(&f[body]));
+    for (int i = 0; i < 3; i++)
+        zmq_msg_close(&f[i]);
+    return true;
+}
+
+void vibd_query_ready(vibd_query *q, vibd_daemon *d)
+{
+    for (int i = 0; i < VIBD_QUERY_BATCH && serve_one(q, d); i++)
+        ;
+}

@@ -1,0 +1,87 @@
+/* The interface every source implements (ingest now; file, zmq-connect, can
+ * and candump next): a small vtable the main loop drives.  Each loop turn it
+ * asks every source for the ZeroMQ sockets or file descriptors to poll
+ * (poll_items), calls ready() for those that fired, and timer() for paced
+ * work (a file played in real time, a CAN interface retried with back-off);
+ * timer() returns its next deadline so the loop's poll timeout fits it.
+ * Sources push samples into channels (vibd_channel_push) through the sink;
+ * they never block, and keep their state and last error for status.
+ *
+ * Types configured but not built yet get a stand-in source in state
+ * "unsupported" that polls nothing: logged as a warning, shown in status,
+ * the daemon runs on. */
+#ifndef VIBD_SOURCE_H
+#define VIBD_SOURCE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <jansson.h>
+#include <zmq.h>
+
+#include "channel.h"
+#include "config.h"
+#include "error.h"
+#include "publisher.h"
+
+typedef struct vibd_channels vibd_channels;
+
+/* Where samples go, and the settings they are judged by. */
+typedef struct {
+    vibd_channels *channels;
+    vibd_publisher *pub;
+    const vibd_config *cfg;
+} vibd_sink;
+
+typedef enum {
+    VIBD_SRC_RUNNING,      /* open and delivering (or ready to) */
+    VIBD_SRC_RETRYING,     /* lost its input, trying again (back-off) */
+    VIBD_SRC_DONE,         /* finished (a file played without loop) */
+    VIBD_SRC_ERROR,        /* gave up: see error */
+    VIBD_SRC_UNSUPPORTED,  /* its type is not built yet */
+} vibd_source_state;
+
+const char *vibd_source_state_name(vibd_source_state s);
+
+typedef struct vibd_source vibd_source;
+
+#define VIBD_SOURCE_POLL_MAX 4   /* items one source may ask to be polled */
+
+typedef struct {
+    /* Fills at most max items (socket or fd, events); returns how many. */
+    size_t (*poll_items)(vibd_source *s, zmq_pollitem_t *items, size_t max);
+    /* One of its items fired (item->revents is set). */
+    void (*ready)(vibd_source *s, const zmq_pollitem_t *item, const vibd_sink *sink);
+    /* Paced work due at monotonic time now; returns the next deadline
+     * (monotonic s), or a negative number for none.  May be NULL. */
+    double (*timer)(vibd_source *s, double now, const vibd_sink *sink);
+    /* Adds the type's own members to its status object.  May be NULL. */
+    int (*status)(const vibd_source *s, json_t *obj);
+    void (*destroy)(vibd_source *s);
+} vibd_source_ops;
+
+struct vibd_source {
+    const vibd_source_ops *ops;
+    char name[VIBD_NAME_MAX + 1];
+    const char *type;                 /* "ingest", "file", "zmq", "can", "candump" */
+    vibd_source_state state;
+    char error[VIBD_TEXT_LEN];        /* the last error, "" = none */
+    uint64_t errors;
+    void *impl;
+};
+
+/* Whether sources of this type are built (else: unsupported). */
+bool vibd_source_type_built(vibd_source_type t);
+
+/* The source for a [source] section. */
+vibd_source *vibd_source_create(const vibd_source_config *cfg, void *zctx, vib_error *err);
+void vibd_source_destroy(vibd_source *s);
+
+/* Records an error: counted, kept for status. */
+void vibd_source_error(vibd_source *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* name, type, state, errors, last_error and the type's members; NULL: no memory. */
+json_t *vibd_source_status_json(const vibd_source *s);
+
+#endif

@@ -1,0 +1,80 @@
+/* The status and list reports (daemon.h): what query status and list answer
+ * and what goes out on the PUB socket as "status" once a second. */
+#include <unistd.h>
+
+#include "clock.h"
+#include "daemon.h"
+#include "msg_json.h"
+
+static json_t *text_or_null(const char *s) { return s && s[0] ? json_string(s) : json_null(); }
+
+json_t *vibd_daemon_list_json(const vibd_daemon *d)
+{
+    json_t *o = json_object(), *arr = json_array();
+    if (!o || !arr || json_object_set_new(o, "channels", arr)) {
+        json_decref(o);
+        return NULL;
+    }
+    for (size_t i = 0; i < vibd_channels_count(d->channels); i++)
+        if (json_array_append_new(arr, vibd_channel_list_json(vibd_channels_at(d->channels, i)))) {
+            json_decref(o);
+            return NULL;
+        }
+    return o;
+}
+
+json_t *vibd_daemon_status_json(const vibd_daemon *d)
+{
+    vibd_query_stats qs;
+    vibd_publisher_stats ps;
+    vibd_query_stats_get(d->query, &qs);
+    vibd_publisher_stats_get(d->pub, &ps);
+    json_t *o = json_object(), *conf = json_object(), *ep = json_object(), *q = json_object(),
+           *pub = json_object(), *src = json_array(), *chs = json_array();
+    int bad = !o || !conf || !ep || !q || !pub || !src || !chs;
+    if (bad) {
+        json_decref(o), json_decref(conf), json_decref(ep), json_decref(q);
+        json_decref(pub), json_decref(src), json_decref(chs);
+        return NULL;
+    }
+    double now = vibd_clock_unix();
+    bad |= json_object_set_new(conf, "path", json_string(d->config_path)) |
+           json_object_set_new(conf, "reloads", json_integer((json_int_t)d->reloads)) |
+           json_object_set_new(conf, "reload_failures",
+                               json_integer((json_int_t)d->reload_failures)) |
+           json_object_set_new(conf, "last_reload_error", text_or_null(d->last_reload_error)) |
+           json_object_set_new(conf, "reload_note", text_or_null(d->reload_note)) |
+           json_object_set_new(conf, "auto_channels",
+                               json_boolean(d->cfg->daemon.auto_channels)) |
+           json_object_set_new(conf, "log_level",
+                               json_string(vibd_log_level_name(d->cfg->daemon.log_level)));
+    bad |= json_object_set_new(ep, "query", json_string(d->endpoints[0])) |
+           json_object_set_new(ep, "publish", json_string(d->endpoints[1])) |
+           json_object_set_new(ep, "ingest", json_string(d->endpoints[2]));
+    bad |= json_object_set_new(q, "requests", json_integer((json_int_t)qs.requests)) |
+           json_object_set_new(q, "errors", json_integer((json_int_t)qs.errors)) |
+           json_object_set_new(q, "replies_dropped", json_integer((json_int_t)qs.replies_dropped)) |
+           json_object_set_new(q, "last_error", text_or_null(vibd_query_last_error(d->query)));
+    bad |= json_object_set_new(pub, "spectra", json_integer((json_int_t)ps.spectra)) |
+           json_object_set_new(pub, "status", json_integer((json_int_t)ps.status)) |
+           json_object_set_new(pub, "send_errors", json_integer((json_int_t)ps.send_errors)) |
+           json_object_set_new(pub, "encode_errors", json_integer((json_int_t)ps.encode_errors));
+    for (size_t i = 0; i < d->nsources; i++)
+        bad |= json_array_append_new(src, vibd_source_status_json(d->sources[i]));
+    for (size_t i = 0; i < vibd_channels_count(d->channels); i++)
+        bad |= json_array_append_new(chs,
+                                     vibd_channel_status_json(vibd_channels_at(d->channels, i)));
+    bad |= json_object_set_new(o, "time", vib_json_number(now)) |
+           json_object_set_new(o, "started", vib_json_number(d->started_unix)) |
+           json_object_set_new(o, "uptime_s",
+                               vib_json_number(vibd_clock_mono() - d->started_mono)) |
+           json_object_set_new(o, "pid", json_integer((json_int_t)getpid())) |
+           json_object_set_new(o, "config", conf) | json_object_set_new(o, "endpoints", ep) |
+           json_object_set_new(o, "query", q) | json_object_set_new(o, "publish", pub) |
+           json_object_set_new(o, "sources", src) | json_object_set_new(o, "channels", chs);
+    if (bad) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}

@@ -1,0 +1,233 @@
+"""Drives a real vibd for the integration tests: a config on ephemeral
+loopback ports, the process, its sockets (REQ/DEALER queries, a SUB that has
+seen a status message before anything is pushed, a PUSH producer), bounded
+waits, and a check at the end that it neither crashed nor printed a
+sanitizer report."""
+import json
+import os
+import signal
+import socket
+import subprocess
+import time
+
+import numpy as np
+import zmq
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.path.join(ROOT, os.environ.get("VIB_BUILD", "build"))
+VIBD = os.path.join(BUILD, "vibd")
+VIBCTL = os.path.join(BUILD, "vibctl")
+WAIT_S = 10.0
+SANITIZER_MARKS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehavior")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(cond, what, timeout=WAIT_S, step=0.02):
+    """Polls cond() until it returns something true; fails naming what."""
+    end = time.monotonic() + timeout
+    while True:
+        v = cond()
+        if v:
+            return v
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(step)
+
+
+def config_text(ports, analysis="", extra="", daemon_extra=""):
+    q, p, i = ports
+    return (f"[daemon]\nquery = tcp://127.0.0.1:{q}\npublish = tcp://127.0.0.1:{p}\n"
+            f"ingest = tcp://127.0.0.1:{i}\nlog_level = debug\n{daemon_extra}\n"
+            f"[analysis]\n{analysis}\n{extra}")
+
+
+class Daemon:
+    def __init__(self, tmp_path, analysis="", extra="", daemon_extra="", env=None):
+        self.tmp = tmp_path
+        self.ctx = zmq.Context()
+        self.analysis, self.extra, self.daemon_extra = analysis, extra, daemon_extra
+        self.conf = tmp_path / "vibd.conf"
+        self.log = tmp_path / "vibd.log"
+        self.proc = None
+        self._sub = None
+        self._push = None
+        for _attempt in range(5):   # a port taken between choosing and binding: retry
+            self.ports = (free_port(), free_port(), free_port())
+            self.write_config()
+            self.proc = subprocess.Popen([VIBD, "-c", str(self.conf)], cwd=tmp_path,
+                                         stdout=subprocess.DEVNULL,
+                                         stderr=open(self.log, "w"),
+                                         env={**os.environ, **(env or {})})
+            try:
+                wait_for(lambda: self.proc.poll() is not None or self.try_status(),
+                         "vibd to answer")
+            except AssertionError:
+                self.proc.kill()
+                raise
+            if self.proc.poll() is None:
+                return
+            if "cannot bind" not in self.stderr():
+                raise AssertionError(f"vibd exited with {self.proc.returncode}:\n{self.stderr()}")
+        raise AssertionError("vibd could not bind ephemeral ports 5 times")
+
+    def write_config(self, analysis=None, extra=None, daemon_extra=None, text=None):
+        if text is None:
+            text = config_text(self.ports, self.analysis if analysis is None else analysis,
+                               self.extra if extra is None else extra,
+                               self.daemon_extra if daemon_extra is None else daemon_extra)
+        self.conf.write_text(text)
+
+    def endpoint(self, which):
+        return f"tcp://127.0.0.1:{self.ports[('query', 'publish', 'ingest').index(which)]}"
+
+    def stderr(self):
+        return self.log.read_text(errors="replace")
+
+    # ---- queries ----
+    def request(self, frames, dealer=False, timeout=WAIT_S):
+        """Sends one request (bytes, or a list of frames); returns the reply frames."""
+        s = self.ctx.socket(zmq.DEALER if dealer else zmq.REQ)
+        s.setsockopt(zmq.LINGER, 0)
+        s.connect(self.endpoint("query"))
+        try:
+            s.send_multipart(frames if isinstance(frames, list) else [frames])
+            if not s.poll(int(timeout * 1000)):
+                raise AssertionError(f"no reply within {timeout} s to {frames!r:.200}")
+            return s.recv_multipart()
+        finally:
+            s.close()
+
+    def query(self, req, **kw):
+        frames = self.request(json.dumps(req).encode(), **kw)
+        return json.loads(frames[0]), frames[1:]
+
+    def try_status(self):
+        try:
+            rep, _ = self.query({"cmd": "status"}, timeout=0.3)
+            return rep if rep.get("ok") else None
+        except AssertionError:
+            return None
+
+    def status(self):
+        rep, _ = self.query({"cmd": "status"})
+        assert rep["ok"], rep
+        return rep
+
+    def channel_status(self, name):
+        for c in self.status()["channels"]:
+            if c["name"] == name:
+                return c
+        return None
+
+    def ingest_status(self):
+        return next(s for s in self.status()["sources"] if s["type"] == "ingest")
+
+    # ---- publish / ingest ----
+    def subscriber(self):
+        """A SUB socket that has received a status message (past the slow joiner)."""
+        if self._sub is None:
+            s = self.ctx.socket(zmq.SUB)
+            s.setsockopt(zmq.LINGER, 0)
+            s.setsockopt(zmq.SUBSCRIBE, b"")
+            s.connect(self.endpoint("publish"))
+            end = time.monotonic() + WAIT_S
+            while True:
+                assert time.monotonic() < end, "no status message on the PUB socket"
+                if s.poll(100) and s.recv_multipart()[0] == b"status":
+                    break
+            self._sub = s
+        return self._sub
+
+    def next_spectrum(self, channel, timeout=WAIT_S):
+        s = self.subscriber()
+        end = time.monotonic() + timeout
+        while True:
+            left = end - time.monotonic()
+            assert left > 0, f"no spectrum of {channel} within {timeout} s"
+            if not s.poll(int(left * 1000) + 1):
+                continue
+            f = s.recv_multipart()
+            if f[0] == f"spectrum/{channel}".encode():
+                assert len(f) == 3
+                h = json.loads(f[1])
+                return h, np.frombuffer(f[2], "<f4")
+
+    def push(self, header, payload):
+        if self._push is None:
+            self._push = self.ctx.socket(zmq.PUSH)
+            self._push.setsockopt(zmq.LINGER, 2000)
+            self._push.connect(self.endpoint("ingest"))
+        frames = [json.dumps(header).encode() if isinstance(header, dict) else header]
+        if isinstance(payload, list):
+            frames += payload
+        elif payload is not None:
+            frames.append(payload)
+        self._push.send_multipart(frames)
+
+    # ---- life ----
+    def signal(self, sig):
+        self.proc.send_signal(sig)
+
+    def stop(self):
+        """SIGTERM; returns the exit code (None if it had to be killed)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(WAIT_S)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+                return None
+        return self.proc.returncode
+
+    def close(self):
+        for s in (self._sub, self._push):
+            if s is not None:
+                s.close(0)
+        self.ctx.term()
+
+
+def check_clean_exit(d):
+    """Stops d; fails if it crashed, hung or printed a sanitizer report."""
+    running = d.proc.poll() is None
+    rc = d.stop()
+    d.close()
+    log = d.stderr()
+    assert running, f"vibd died during the test (exit {d.proc.returncode}):\n{log[-3000:]}"
+    assert rc == 0, f"vibd exited with {rc} on SIGTERM:\n{log[-3000:]}"
+    for mark in SANITIZER_MARKS:
+        assert mark not in log, f"sanitizer report in vibd's stderr:\n{log[-5000:]}"
+
+
+def tone(fs, freqs, amps, count):
+    t = np.arange(count) / fs
+    return np.stack([a * np.sin(2 * np.pi * f * t) for f, a in zip(freqs, amps)], axis=1)
+
+
+def vibctl_analyze(wav, *args):
+    r = subprocess.run([VIBCTL, "analyze", str(wav), "--format", "json", *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    return doc if isinstance(doc, list) else [doc]
+
+
+def write_wav(path, samples, fs):
+    """samples (frames x channels, float32, float64 or int16) as a WAV holding
+    exactly those values (sox would pass floats through its 32-bit integers)."""
+    import struct
+    samples = np.ascontiguousarray(samples)
+    code = 1 if samples.dtype.kind == "i" else 3          # PCM or IEEE float
+    data = samples.astype(samples.dtype.newbyteorder("<")).tobytes()
+    ch, width = samples.shape[1], samples.dtype.itemsize
+    fmt = struct.pack("<HHIIHH", code, ch, int(fs), int(fs) * ch * width, ch * width, width * 8)
+    body = b"WAVE" + b"fmt " + struct.pack("<I", len(fmt)) + fmt
+    if code == 3:
+        body += b"fact" + struct.pack("<II", 4, samples.shape[0])
+    body += b"data" + struct.pack("<I", len(data)) + data
+    path.write_bytes(b"RIFF" + struct.pack("<I", len(body)) + body)
