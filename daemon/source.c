@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "log.h"
+#include "source_kinds.h"
 
 const char *vibd_source_state_name(vibd_source_state s)
 {
@@ -13,10 +14,21 @@ const char *vibd_source_state_name(vibd_source_state s)
     return (unsigned)s < 5 ? names[s] : "?";
 }
 
+static const vibd_source_kind *kind_of(vibd_source_type t)
+{
+    switch (t) {
+    case VIBD_SOURCE_FILE: return &vibd_source_kind_file;
+    case VIBD_SOURCE_ZMQ: return &vibd_source_kind_zmq;
+    case VIBD_SOURCE_CAN: return &vibd_source_kind_can;
+    case VIBD_SOURCE_CANDUMP: return &vibd_source_kind_candump;
+    }
+    return NULL;
+}
+
 bool vibd_source_type_built(vibd_source_type t)
 {
-    (void)t;
-    return false;   /* file, zmq, can, candump: next session */
+    const vibd_source_kind *k = kind_of(t);
+    return k && k->built && k->open;
 }
 
 /* ---- the stand-in for types not built yet ---------------------------------- */
@@ -40,7 +52,6 @@ static const vibd_source_ops unsupported_ops = {
 
 vibd_source *vibd_source_create(const vibd_source_config *cfg, void *zctx, vib_error *err)
 {
-    (void)zctx;
     vibd_source *s = calloc(1, sizeof *s);
     if (!s) {
         vib_fail(err, VIB_ENOMEM, "[source %s]: out of memory", cfg->name);
@@ -48,8 +59,13 @@ vibd_source *vibd_source_create(const vibd_source_config *cfg, void *zctx, vib_e
     }
     snprintf(s->name, sizeof s->name, "%s", cfg->name);
     s->type = vibd_source_type_name(cfg->type);
-    /* PLACEHOLDER: file, zmq, can and candump sources plug in here (one
-     * vibd_source_ops each, chosen by cfg->type). */
+    if (vibd_source_type_built(cfg->type)) {
+        if (kind_of(cfg->type)->open(s, cfg, zctx, err) != VIB_OK) {
+            free(s);
+            return NULL;
+        }
+        return s;
+    }
     s->ops = &unsupported_ops;
     s->state = VIBD_SRC_UNSUPPORTED;
     snprintf(s->error, sizeof s->error, "[source %s] type = %s: not built yet", cfg->name,

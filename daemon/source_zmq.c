@@ -1,0 +1,4 @@
+/* PLACEHOLDER: the zmq source is not built yet. */
+#include "source_kinds.h"
+
+const vibd_source_kind vibd_source_kind_zmq = {.built = false, .open = NULL};
