@@ -58,6 +58,9 @@ $(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -c $< -o $@
 
+# Test objects need cmocka, which only the test dependencies install.
+$(UNIT_SRC:%.c=$(BUILD)/obj/%.o): | deps-test
+
 $(BUILD)/libvib.a: $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
