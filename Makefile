@@ -106,8 +106,7 @@ $(DEMO): $(BUILD)/vibdemo
 	$(BUILD)/vibdemo $@
 
 run: all $(DEMO)
-	$(BUILD)/vibctl analyze $(DEMO) --n 4096 --window hann --overlap 0.5 \
-	    --scaling amplitude --average linear --peaks 5 --unit g,g,kN --format table
+	tools/run_demo.sh $(BUILD) config/demo.conf $(SECONDS)
 
 bench: all
 	$(BUILD)/vibbench

@@ -172,7 +172,8 @@ int vibd_channel_set_stream(vibd_channel *ch, double fs, const char *unit, vib_e
         retire_analyzer(ch);
         ch->have_origin = false;   /* a new stream: its own time base */
     }
-    snprintf(ch->unit, sizeof ch->unit, "%s", unit);
+    if (unit != ch->unit)   /* create passes the channel's own unit: no overlapping copy */
+        snprintf(ch->unit, sizeof ch->unit, "%s", unit);
     if (ch->state == VIBD_CH_ERROR && ch->fs == fs && !ch->an)
         return vib_fail(err, VIB_EINVAL, "%s", ch->last_error);   /* failed before: no retry */
     ch->fs = fs;

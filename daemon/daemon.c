@@ -121,8 +121,15 @@ void vibd_daemon_reload(vibd_daemon *d)
     vibd_log_set_level(d->cfg->daemon.log_level);
     /* Sources first (a stand-in costs nothing to remake), then the channels
      * compared setting by setting. */
+    /* Replays run on: they belong to no section. */
+    vibd_source *replays[VIBD_REPLAYS_MAX];
+    size_t nrep = d->nreplays;
+    memcpy(replays, &d->sources[d->nsources - nrep], nrep * sizeof replays[0]);
+    d->nsources -= nrep;
     destroy_sources(d, 1);
     create_sources(d);
+    memcpy(&d->sources[d->nsources], replays, nrep * sizeof replays[0]);
+    d->nsources += nrep;
     size_t failed = vibd_channels_apply(d->channels, old, d->cfg);
     d->reloads++;
     d->last_reload_error[0] = 0;
@@ -148,4 +155,35 @@ void vibd_daemon_stop(vibd_daemon *d)
 vibd_sink vibd_daemon_sink(vibd_daemon *d)
 {
     return (vibd_sink){.channels = d->channels, .pub = d->pub, .cfg = d->cfg};
+}
+
+size_t vibd_daemon_replays_reap(vibd_daemon *d)
+{
+    size_t first = d->nsources - d->nreplays;
+    for (size_t i = first; i < d->nsources;) {
+        vibd_source *s = d->sources[i];
+        if (s->state == VIBD_SRC_RUNNING) {
+            i++;
+            continue;
+        }
+        vibd_log(VIBD_LOG_INFO, "replay %s removed (%s)", s->name,
+                 vibd_source_state_name(s->state));
+        vibd_source_destroy(s);
+        memmove(&d->sources[i], &d->sources[i + 1], (d->nsources - i - 1) * sizeof s);
+        d->nsources--;
+        d->nreplays--;
+    }
+    return d->nreplays;
+}
+
+int vibd_daemon_replay_add(vibd_daemon *d, vibd_source *s, vib_error *err)
+{
+    if (d->nreplays >= VIBD_REPLAYS_MAX || d->nsources >= VIBD_DAEMON_SOURCES) {
+        vibd_source_destroy(s);
+        return vib_fail(err, VIB_ERANGE, "replay: %d replays are running already, the most "
+                        "at once", VIBD_REPLAYS_MAX);
+    }
+    d->sources[d->nsources++] = s;
+    d->nreplays++;
+    return VIB_OK;
 }

@@ -14,7 +14,8 @@
 #include "query.h"
 #include "source.h"
 
-#define VIBD_DAEMON_SOURCES (VIBD_MAX_SOURCES + 1)   /* [0] is ingest */
+#define VIBD_REPLAYS_MAX 4   /* replays started by queries, running at once */
+#define VIBD_DAEMON_SOURCES (VIBD_MAX_SOURCES + 1 + VIBD_REPLAYS_MAX)   /* [0] is ingest */
 
 typedef struct vibd_daemon {
     char config_path[4096];
@@ -27,6 +28,8 @@ typedef struct vibd_daemon {
     vibd_channels *channels;
     vibd_source *sources[VIBD_DAEMON_SOURCES];
     size_t nsources;
+    size_t nreplays;                   /* the last nreplays of sources[] are replays */
+    uint64_t replays_started;          /* names them: replay-1, replay-2, ... */
     char endpoints[3][VIBD_TEXT_SIZE]; /* query, publish, ingest as bound */
     double started_mono, started_unix;
     uint64_t reloads, reload_failures;
@@ -45,6 +48,13 @@ void vibd_daemon_reload(vibd_daemon *d);
 void vibd_daemon_stop(vibd_daemon *d);
 
 vibd_sink vibd_daemon_sink(vibd_daemon *d);
+
+/* Replays (query replay) sit at the tail of sources[], after every source with
+ * poll items, so adding or removing them never moves a polled source.  Reap
+ * removes the finished ones and returns how many run; add takes s over
+ * (destroyed if there is no room). */
+size_t vibd_daemon_replays_reap(vibd_daemon *d);
+int vibd_daemon_replay_add(vibd_daemon *d, vibd_source *s, vib_error *err);
 
 /* The status (query status, PUB status) and list members; NULL: no memory. */
 json_t *vibd_daemon_status_json(const vibd_daemon *d);

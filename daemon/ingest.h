@@ -13,11 +13,54 @@
 #ifndef VIBD_INGEST_H
 #define VIBD_INGEST_H
 
+#include "ingest_msg.h"
+#include "log.h"
 #include "source.h"
 
 #define VIBD_INGEST_BATCH 64
 #define VIBD_INGEST_CHUNK 4096   /* samples converted at a time */
 
 vibd_source *vibd_ingest_create(void *zctx, const char *endpoint, vib_error *err);
+
+/* The message handling above, shared with the sources that receive the same
+ * messages on a socket of their own ([source] type = zmq).  Which channels a
+ * message may feed: with owner = NULL (the ingest socket) channels not bound
+ * to a configured source, created with the [analysis] defaults when
+ * auto_channels is on; with owner = a [source] name, also the channels
+ * configured with source = owner, whose unit and scale then apply (samples =
+ * value x message scale x channel scale, in the channel's unit).  A channel
+ * created for a zmq source is fed by it alone, and a zmq source feeds no
+ * channel created for another.  Names it may not feed drop
+ * the whole message: counted as dropped "unknown_channel" (auto_channels
+ * off) or "refused" (on). */
+typedef struct {
+    char label[VIBD_TEXT_SIZE + VIBD_NAME_MAX + 32]; /* names the socket in errors */
+    char who[VIBD_NAME_MAX + 1];      /* source of the channels it creates */
+    bool owned;                       /* feeds the channels configured with source = who */
+    uint64_t messages, bad_messages, samples;
+    uint64_t dropped_unknown_channel, dropped_refused;   /* samples */
+    uint64_t seq_gaps, messages_lost, seq_backwards, nonfinite_samples;
+    vibd_log_limit limit;
+    vib_ingest_header h;              /* of the message at hand */
+    vibd_channel *targets[VIB_INGEST_MAX_CHANNELS];
+    double scale[VIB_INGEST_MAX_CHANNELS];          /* the channel's own, 1 if none */
+    const char *unit[VIB_INGEST_MAX_CHANNELS];      /* the unit its samples are in */
+    double chunk[VIBD_INGEST_CHUNK];
+} vibd_ingest_handler;
+
+/* label: e.g. "ingest tcp://..."; owner: NULL for the ingest socket. */
+void vibd_ingest_handler_init(vibd_ingest_handler *hd, const char *label, const char *owner);
+
+/* Takes the messages waiting on sock (at most VIBD_INGEST_BATCH); errors of
+ * the socket and bad messages go to s (counted, kept for status). */
+void vibd_ingest_receive(vibd_ingest_handler *hd, vibd_source *s, void *sock,
+                         const vibd_sink *sink);
+
+/* One message: its first two frames and how many it had. */
+void vibd_ingest_handle(vibd_ingest_handler *hd, vibd_source *s, zmq_msg_t *hdr,
+                        zmq_msg_t *pay, size_t nframes, const vibd_sink *sink);
+
+/* Adds the counters to a source's status object; -1: no memory. */
+int vibd_ingest_status_add(const vibd_ingest_handler *hd, json_t *o);
 
 #endif

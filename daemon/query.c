@@ -15,6 +15,7 @@
 #include "log.h"
 #include "msg_json.h"
 #include "query_msg.h"
+#include "source_file.h"
 #include "zsock.h"
 
 
@@ -167,10 +168,10 @@ static void reply_spectra(reply *r, const vibd_channel *ch, unsigned count)
 }
 
 /* Replay paths must resolve (symlinks followed) to a file inside recordings. */
-static int replay_path_check(reply *r, vibd_daemon *d, const char *path)
+static int replay_path_check(reply *r, vibd_daemon *d, const char *path, char *real)
 {
     const char *dir = d->cfg->daemon.recordings;
-    char root[PATH_MAX], full[PATH_MAX * 2], real[PATH_MAX];
+    char root[PATH_MAX], full[PATH_MAX * 2];
     if (!realpath(dir, root)) {
         reply_error(r, "replay: the recordings directory '%s' is not there: %s", dir,
                     strerror(errno));
@@ -188,6 +189,86 @@ static int replay_path_check(reply *r, vibd_daemon *d, const char *path)
         return -1;
     }
     return 0;
+}
+
+/* A channel a replay may feed: run-time, not fed by another running replay,
+ * and existing unless auto_channels is on. */
+static int replay_channel_check(reply *r, vibd_daemon *d, const char *name)
+{
+    vibd_channel *ch = vibd_channels_find(d->channels, name);
+    if (ch && ch->configured) {
+        reply_error(r, "replay: channel %s belongs to [source %s]", name, ch->source);
+        return -1;
+    }
+    if (!ch && !d->cfg->daemon.auto_channels) {
+        reply_error(r, "replay: unknown channel '%s' (auto_channels = false)", name);
+        return -1;
+    }
+    for (size_t i = d->nsources - d->nreplays; i < d->nsources; i++)
+        if (vibd_file_source_feeds(d->sources[i], name)) {
+            reply_error(r, "replay: channel %s is fed by the running replay %s", name,
+                        d->sources[i]->name);
+            return -1;
+        }
+    return 0;
+}
+
+static void serve_replay(reply *r, vibd_daemon *d, const vib_query *req)
+{
+    char real[PATH_MAX];
+    if (replay_path_check(r, d, req->path, real))
+        return;
+    if (vibd_daemon_replays_reap(d) >= VIBD_REPLAYS_MAX) {
+        reply_error(r, "replay: %d replays are running already, the most at once",
+                    VIBD_REPLAYS_MAX);
+        return;
+    }
+    vibd_pace pace = {VIBD_PACE_REALTIME, 1.0};
+    if (req->pace.kind == VIB_PACE_MAX)
+        pace = (vibd_pace){VIBD_PACE_MAX, 0.0};
+    else if (req->pace.kind == VIB_PACE_FACTOR)
+        pace = (vibd_pace){VIBD_PACE_FACTOR, req->pace.factor};
+    vibd_file_map map[VIB_QUERY_MAP_MAX];
+    for (size_t i = 0; i < req->nmap; i++)
+        map[i] = (vibd_file_map){.index = req->map[i].index, .name = req->map[i].name};
+    char name[VIBD_NAME_MAX + 1];
+    snprintf(name, sizeof name, "replay-%llu", (unsigned long long)d->replays_started + 1);
+    vib_error err;
+    vibd_source *s = vibd_file_replay_create(name, real, req->path, pace, map, req->nmap, &err);
+    if (!s) {
+        reply_error(r, "replay: %s", err.msg);
+        return;
+    }
+    const char *ch;
+    for (size_t i = 0; (ch = vibd_file_source_channel(s, i)); i++)
+        if (replay_channel_check(r, d, ch)) {
+            vibd_source_destroy(s);
+            return;
+        }
+    json_t *names = json_array();
+    for (size_t i = 0; (ch = vibd_file_source_channel(s, i)); i++) {
+        if (!vibd_channels_for_stream(d->channels, ch, name, d->cfg, &err)) {
+            reply_error(r, "replay: %s", err.msg);
+            json_decref(names);
+            vibd_source_destroy(s);
+            return;
+        }
+        json_array_append_new(names, json_string(ch));
+    }
+    double fs;
+    unsigned nch;
+    uint64_t frames;
+    vibd_file_source_info(s, &fs, &nch, &frames);
+    if (vibd_daemon_replay_add(d, s, &err)) {
+        json_decref(names);
+        reply_error(r, "%s", err.msg);
+        return;
+    }
+    d->replays_started++;
+    vibd_log(VIBD_LOG_INFO, "replay %s started by a query: %s (%s)", name, req->path, real);
+    reply_ok(r, json_pack("{s:s,s:s,s:o,s:I,s:f,s:i}", "source", name, "path", req->path,
+                          "channels", names, "frames", (json_int_t)frames, "fs", fs,
+                          "file_channels", (int)nch), false);
 }
 
 static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
@@ -229,10 +310,7 @@ static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
         reply_ok(r, json_pack("{s:s}", "channel", ch->name), false);
         return;
     case VIB_QUERY_REPLAY:
-        if (replay_path_check(r, d, req->path))
-            return;
-        /* PLACEHOLDER: replay starts a file source; file sources come next. */
-        reply_error(r, "replay: file sources are not built yet");
+        serve_replay(r, d, req);
         return;
     case VIB_QUERY_CMD_COUNT:
         break;

@@ -4,7 +4,6 @@ number of `status` queries, and always stopped; a daemon that died on its
 own, or did not exit 0 on SIGTERM, fails the test."""
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -19,6 +18,7 @@ VIBSEND = os.path.join(BUILD, "vibsend")
 sys.path.insert(0, os.path.join(ROOT, "clients", "python"))
 
 import vibd_client  # noqa: E402
+from daemon_harness import free_ports  # noqa: E402,F401  (re-exported to the client tests)
 
 
 def daemon_missing():
@@ -27,20 +27,6 @@ def daemon_missing():
         if "PLACEHOLDER: the main loop" in f.read():
             return "daemon/main.c still has its PLACEHOLDER main loop: vibd cannot serve yet"
     return None
-
-
-def free_ports(n):
-    """n distinct free TCP ports on 127.0.0.1 (held open until all are found)."""
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket()
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 CONFIG = """\

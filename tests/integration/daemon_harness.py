@@ -21,10 +21,19 @@ WAIT_S = 10.0
 SANITIZER_MARKS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehavior")
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def free_ports(n):
+    """n distinct free TCP ports on 127.0.0.1: all held open until all are
+    found, so the kernel cannot hand out the same port twice."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket()
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 def wait_for(cond, what, timeout=WAIT_S, step=0.02):
@@ -57,7 +66,7 @@ class Daemon:
         self._sub = None
         self._push = None
         for _attempt in range(5):   # a port taken between choosing and binding: retry
-            self.ports = (free_port(), free_port(), free_port())
+            self.ports = tuple(free_ports(3))
             self.write_config()
             self.proc = subprocess.Popen([VIBD, "-c", str(self.conf)], cwd=tmp_path,
                                          stdout=subprocess.DEVNULL,

@@ -50,7 +50,7 @@ def test_list(daemon):
     byname = {c["name"]: c for c in rep["channels"]}
     assert set(byname) == {"cfg_ch", "ch"}
     assert byname["cfg_ch"] == {"name": "cfg_ch", "source": "bench", "configured": True,
-                                "state": "unsupported", "fs": None, "unit": "g", "n": N,
+                                "state": "waiting", "fs": None, "unit": "g", "n": N,
                                 "window": "hann", "scaling": "amplitude", "average": "linear:2",
                                 "history": 3, "spectra": 0}
     assert byname["ch"]["source"] == "ingest" and byname["ch"]["configured"] is False
@@ -68,14 +68,15 @@ def test_status(daemon):
     assert st["endpoints"]["ingest"] == daemon.endpoint("ingest")
     assert st["config"]["reloads"] == 0 and st["config"]["last_reload_error"] is None
     src = {s["name"]: s for s in st["sources"]}
-    assert src["bench"]["state"] == "unsupported" and src["bench"]["type"] == "file"
-    assert "not built yet" in src["bench"]["last_error"]
+    # A file source whose file is missing: an error in status, the daemon runs on.
+    assert src["bench"]["state"] == "error" and src["bench"]["type"] == "file"
+    assert "x.wav: No such file or directory" in src["bench"]["last_error"]
     assert src["ingest"]["messages"] == 2 and src["ingest"]["samples_in"] == 2 * N
     ch = next(c for c in st["channels"] if c["name"] == "ch")
     assert ch["samples_in"] == 2 * N and ch["blocks"] == 2 and ch["spectra"] == 1
     assert ch["samples_analysed"] + ch["samples_pending"] + sum(ch["dropped"].values()) == 2 * N
     assert st["publish"]["spectra"] == 1
-    assert "[source bench] type = file: not built yet" in daemon.stderr()
+    assert "[source bench] x.wav: No such file or directory" in daemon.stderr()
 
 
 def test_spectrum_and_history(daemon):
@@ -146,7 +147,7 @@ ERRORS = [
      "replay: 'missing.wav': No such file or directory (in the recordings directory "
      "'recordings')"),
     ({"cmd": "replay", "path": "run3.wav", "pace": "max"},
-     "replay: file sources are not built yet"),
+     "replay: 'run3.wav': not a sound file libsndfile can read (Format not recognised.)"),
 ]
 
 
