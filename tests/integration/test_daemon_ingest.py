@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+import zmq
 
 from daemon_harness import Daemon, check_clean_exit, tone, vibctl_analyze, wait_for, write_wav
 
@@ -191,3 +192,23 @@ def test_auto_channels_off_refuses_unknown_channels(tmp_path):
         assert d.channel_status("nobody") is None
     finally:
         check_clean_exit(d)
+
+
+def test_oversized_message_is_cut_off_and_others_go_on(daemon):
+    """A frame over ZMQ_MAXMSGSIZE (16 MiB) makes libzmq drop that producer's
+    connection; the daemon stays up and other producers are unaffected."""
+    daemon.subscriber()
+    big = daemon.ctx.socket(zmq.PUSH)
+    big.setsockopt(zmq.LINGER, 0)
+    big.connect(daemon.endpoint("ingest"))
+    try:
+        big.send_multipart([json.dumps({"channel": "huge", "fs": FS, "format": "f32le"}).encode(),
+                            bytes(17 * 1024 * 1024)])
+        x = tone(FS, [1000.0], [0.5], COUNT).astype("<f4").tobytes()
+        daemon.push({"channel": "fine", "fs": FS, "format": "f32le"}, x)
+        h, _ = daemon.next_spectrum("fine")
+        assert abs(h["peaks"][0]["freq_hz"] - 1000.0) < h["df"] / 2
+        assert daemon.channel_status("huge") is None
+        assert daemon.proc.poll() is None
+    finally:
+        big.close()
