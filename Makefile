@@ -24,7 +24,7 @@ PC_LIBS = $(shell pkg-config --libs $(PKGS))
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka)
 
 CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE $(OPT) $(SANFLAGS) \
-             -MMD -MP -Ilib -Idaemon -Iclients $(PC_CFLAGS) $(CFLAGS)
+             -MMD -MP -Ilib -Iio -Idaemon -Iclients $(PC_CFLAGS) $(CFLAGS)
 LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
 
 LIB_SRC = $(wildcard lib/*.c)
@@ -32,6 +32,9 @@ LIB_OBJ = $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 # vibctl: its main, its subcommands (vibctl_*.c) and the client helpers.
 VIBCTL_SRC = clients/vibctl.c $(wildcard clients/vibctl_*.c) $(wildcard clients/common/*.c)
 VIBCTL_OBJ = $(VIBCTL_SRC:%.c=$(BUILD)/obj/%.o)
+# File I/O shared by the clients and the daemon (libsndfile reading).
+IO_SRC = $(wildcard io/*.c)
+IO_OBJ = $(IO_SRC:%.c=$(BUILD)/obj/%.o)
 # The daemon: everything but its main goes into libvibd.a, which unit tests link.
 DAEMON_SRC = $(filter-out daemon/main.c,$(wildcard daemon/*.c))
 DAEMON_OBJ = $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
@@ -65,19 +68,24 @@ $(BUILD)/libvib.a: $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
+$(BUILD)/libvibio.a: $(IO_OBJ)
+	@mkdir -p $(dir $@)
+	@rm -f $@
+	ar rcs $@ $^
+
 $(BUILD)/libvibd.a: $(DAEMON_OBJ)
 	@mkdir -p $(dir $@)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/vibd: $(BUILD)/obj/daemon/main.o $(BUILD)/libvibd.a $(BUILD)/libvib.a
-	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvib.a $(PC_LIBS) -lm
+$(BUILD)/vibd: $(BUILD)/obj/daemon/main.o $(BUILD)/libvibd.a $(BUILD)/libvibio.a $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvibio.a $(BUILD)/libvib.a $(PC_LIBS) -lm
 
-$(BUILD)/vibctl: $(VIBCTL_OBJ) $(BUILD)/libvib.a
-	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBCTL_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
+$(BUILD)/vibctl: $(VIBCTL_OBJ) $(BUILD)/libvibio.a $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBCTL_OBJ) $(BUILD)/libvibio.a $(BUILD)/libvib.a $(PC_LIBS) -lm
 
-$(BUILD)/vibsend: $(VIBSEND_OBJ) $(BUILD)/libvib.a
-	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBSEND_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
+$(BUILD)/vibsend: $(VIBSEND_OBJ) $(BUILD)/libvibio.a $(BUILD)/libvib.a
+	$(CC) $(LDFLAGS_ALL) -o $@ $(VIBSEND_OBJ) $(BUILD)/libvibio.a $(BUILD)/libvib.a $(PC_LIBS) -lm
 
 $(BUILD)/vibbench: $(BENCH_OBJ) $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $(BENCH_OBJ) $(BUILD)/libvib.a $(PC_LIBS) -lm
@@ -85,9 +93,9 @@ $(BUILD)/vibbench: $(BENCH_OBJ) $(BUILD)/libvib.a
 $(BUILD)/vibdemo: $(BUILD)/obj/tools/vibdemo.o $(BUILD)/libvib.a
 	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvib.a $(PC_LIBS) -lm
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvibd.a $(BUILD)/libvib.a
+$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvibd.a $(BUILD)/libvibio.a $(BUILD)/libvib.a
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvib.a $(PC_LIBS) $(CMOCKA_LIBS) -lm
+	$(CC) $(LDFLAGS_ALL) -o $@ $< $(BUILD)/libvibd.a $(BUILD)/libvibio.a $(BUILD)/libvib.a $(PC_LIBS) $(CMOCKA_LIBS) -lm
 
 # The unit tests (cmocka) and the cross-checks against scipy (pytest), with one
 # summary at the end.  tests/run.sh exits non-zero if anything failed.
@@ -114,5 +122,5 @@ bench: all
 clean:
 	rm -rf build build-san
 
--include $(LIB_OBJ:.o=.d) $(DAEMON_OBJ:.o=.d) $(BUILD)/obj/daemon/main.d $(VIBCTL_OBJ:.o=.d) $(BUILD)/obj/clients/vibsend.d $(BENCH_OBJ:.o=.d) \
+-include $(LIB_OBJ:.o=.d) $(IO_OBJ:.o=.d) $(DAEMON_OBJ:.o=.d) $(BUILD)/obj/daemon/main.d $(VIBCTL_OBJ:.o=.d) $(BUILD)/obj/clients/vibsend.d $(BENCH_OBJ:.o=.d) \
          $(UNIT_SRC:tests/unit/%.c=$(BUILD)/obj/tests/unit/%.d) $(BUILD)/obj/tools/vibdemo.d

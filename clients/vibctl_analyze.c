@@ -14,7 +14,7 @@
 #include "common/numparse.h"
 #include "common/output.h"
 #include "common/progress.h"
-#include "common/soundfile_input.h"
+#include "sound_file.h"
 #include "common/spectrum_report.h"
 #include "vibctl.h"
 
@@ -244,7 +244,7 @@ static void keep_result(void *ctx, const vib_analyzer_result *res)
 }
 
 static int setup_job(channel_job *job, unsigned ch, const options *o,
-                     const vibc_sound_info *info, vib_error *err)
+                     const vib_sound_info *info, vib_error *err)
 {
     job->index = ch;
     job->scale = 1.0;
@@ -276,10 +276,10 @@ static int setup_job(channel_job *job, unsigned ch, const options *o,
 }
 
 /* Streams the whole file through the analysers. */
-static int run_file(vibc_sound *snd, channel_job *jobs, unsigned njobs, const char *file,
+static int run_file(vib_sound *snd, channel_job *jobs, unsigned njobs, const char *file,
                     vib_error *err)
 {
-    const vibc_sound_info *info = vibc_sound_info_of(snd);
+    const vib_sound_info *info = vib_sound_info_of(snd);
     double *buf = malloc((size_t)CHUNK_FRAMES * info->channels * sizeof *buf);
     if (!buf)
         return vib_fail(err, VIB_ENOMEM, "%s: out of memory for a read buffer", file);
@@ -287,7 +287,7 @@ static int run_file(vibc_sound *snd, channel_job *jobs, unsigned njobs, const ch
     vibc_progress_start(&progress, file, info->frames, PROGRESS_MIN_FRAMES);
     uint64_t done = 0;
     long got;
-    while ((got = vibc_sound_read(snd, buf, CHUNK_FRAMES, err)) > 0) {
+    while ((got = vib_sound_read(snd, buf, CHUNK_FRAMES, err)) > 0) {
         for (unsigned j = 0; j < njobs; j++) {
             double *col = buf + jobs[j].index;
             if (jobs[j].scale != 1.0)
@@ -416,7 +416,7 @@ out:
     return rc;
 }
 
-static int check_sizes(const options *o, const vibc_sound_info *info, vib_error *err)
+static int check_sizes(const options *o, const vib_sound_info *info, vib_error *err)
 {
     if (info->frames == 0)
         return vib_fail(err, VIB_EDATA, "%s: no samples (0 frames)", o->file);
@@ -440,12 +440,12 @@ int vibctl_analyze(int argc, char **argv)
     vib_error err = {0};
     channel_job *jobs = NULL;
     unsigned njobs = 0;
-    vibc_sound *snd = vibc_sound_open(o.file, o.counts, true, &err);
+    vib_sound *snd = vib_sound_open(o.file, o.counts, true, &err);
     if (!snd) {
         fprintf(stderr, "vibctl analyze: %s\n", err.msg);
         return EXIT_DATA;
     }
-    const vibc_sound_info *info = vibc_sound_info_of(snd);
+    const vib_sound_info *info = vib_sound_info_of(snd);
     int rc = check_sizes(&o, info, &err);
     if (rc == VIB_OK) {
         njobs = o.channel >= 0 ? 1 : info->channels;
@@ -473,6 +473,6 @@ int vibctl_analyze(int argc, char **argv)
         free(jobs[j].values);
     }
     free(jobs);
-    vibc_sound_close(snd);
+    vib_sound_close(snd);
     return status;
 }

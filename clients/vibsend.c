@@ -23,7 +23,7 @@
 #include "common/numparse.h"
 #include "common/progress.h"
 #include "common/remote_opts.h"
-#include "common/soundfile_input.h"
+#include "sound_file.h"
 #include "ingest_msg.h"
 #include "msg_json.h"
 
@@ -252,10 +252,10 @@ static int send_block(sender *s, const double *buf, long frames, unsigned channe
     return 0;
 }
 
-static int stream(sender *s, vibc_sound *snd)
+static int stream(sender *s, vib_sound *snd)
 {
     const options *o = s->o;
-    const vibc_sound_info *info = vibc_sound_info_of(snd);
+    const vib_sound_info *info = vib_sound_info_of(snd);
     size_t samples = o->block * info->channels;
     double *buf = malloc(samples * sizeof *buf);
     unsigned char *payload = malloc(samples * 4);
@@ -271,7 +271,7 @@ static int stream(sender *s, vibc_sound *snd)
     int status = 0;
     long got;
     vib_error err = {0};
-    while (!status && (got = vibc_sound_read(snd, buf, o->block, &err)) > 0) {
+    while (!status && (got = vib_sound_read(snd, buf, o->block, &err)) > 0) {
         /* Real time: a block leaves once its last sample has "happened". */
         if (o->pace > 0)
             sleep_until(start_mono + (double)(done + (uint64_t)got) / (info->fs * o->pace));
@@ -291,7 +291,7 @@ static int stream(sender *s, vibc_sound *snd)
 
 /* The header's constant part, checked with the daemon's own parser so that a
  * bad name or unit is reported here, before anything is sent. */
-static json_t *make_header(const options *o, const vibc_sound_info *info, vib_error *err)
+static json_t *make_header(const options *o, const vib_sound_info *info, vib_error *err)
 {
     json_t *names = channel_names(o, info->channels, err);
     if (!names)
@@ -322,19 +322,19 @@ int main(int argc, char **argv)
     if (status >= 0)
         return status;
     vib_error err = {0};
-    vibc_sound *snd = vibc_sound_open(o.file, false, true, &err);
+    vib_sound *snd = vib_sound_open(o.file, false, true, &err);
     if (!snd)
         return fail(EXIT_FAIL, "%s", err.msg);
-    const vibc_sound_info *info = vibc_sound_info_of(snd);
+    const vib_sound_info *info = vib_sound_info_of(snd);
     if ((uint64_t)o.block * info->channels * 4 > VIB_INGEST_PAYLOAD_MAX) {
-        vibc_sound_close(snd);
+        vib_sound_close(snd);
         return fail(EXIT_USAGE, "--block %zu: %zu bytes per message for %u channels, above "
                     "the %u-byte limit", o.block, o.block * info->channels * 4,
                     info->channels, VIB_INGEST_PAYLOAD_MAX);
     }
     sender s = {.o = &o, .header = make_header(&o, info, &err)};
     if (!s.header) {
-        vibc_sound_close(snd);
+        vib_sound_close(snd);
         return fail(EXIT_USAGE, "%s", err.msg);
     }
     void *ctx = zmq_ctx_new();
@@ -366,7 +366,7 @@ out:
                           "within %d ms", o.endpoint, o.timeout_ms);
     }
     json_decref(s.header);
-    vibc_sound_close(snd);
+    vib_sound_close(snd);
     if (status == 0)
         fprintf(stderr, "vibsend: %zu messages sent to %s\n", s.sent, o.endpoint);
     return status;

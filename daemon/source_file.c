@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "channels.h"
-#include "file_reader.h"
+#include "sound_file.h"
 #include "log.h"
 #include "source_kinds.h"
 
@@ -28,8 +28,8 @@ typedef struct {
     char path[VIBD_TEXT_SIZE + 4096];
     vibd_pace pace;
     bool loop;
-    vibd_file_reader *rd;             /* NULL once done or failed */
-    vibd_file_info info;
+    vib_sound *rd;             /* NULL once done or failed */
+    vib_sound_info info;
     double *buf;                      /* chunk_frames x channels, interleaved */
     double *col;                      /* chunk_frames: one channel, scaled */
     size_t chunk_frames;
@@ -49,7 +49,7 @@ static const vibd_source_ops file_ops;
 
 static void release(filesrc *f)
 {
-    vibd_file_reader_close(f->rd);
+    vib_sound_close(f->rd);
     f->rd = NULL;
     free(f->buf);
     free(f->col);
@@ -169,7 +169,7 @@ static bool end_of_pass(vibd_source *s)
     filesrc *f = s->impl;
     vib_error err;
     if (f->loop && f->pos > 0) {
-        if (vibd_file_reader_rewind(f->rd, &err)) {
+        if (vib_sound_rewind(f->rd, &err)) {
             fail(s, err.msg);
             return false;
         }
@@ -221,7 +221,7 @@ static double file_timer(vibd_source *s, double now, const vibd_sink *sink)
     while (want > 0) {
         size_t k = want < f->chunk_frames ? (size_t)want : f->chunk_frames;
         vib_error err;
-        long got = vibd_file_reader_read(f->rd, f->buf, k, &err);
+        long got = vib_sound_read(f->rd, f->buf, k, &err);
         if (got < 0) {
             fail(s, err.msg);
             return -1;
@@ -306,10 +306,10 @@ static const vibd_source_ops file_ops = {
 static int start_reading(vibd_source *s, vib_error *err)
 {
     filesrc *f = s->impl;
-    f->rd = vibd_file_reader_open(f->path, err);
+    f->rd = vib_sound_open(f->path, false, false, err);
     if (!f->rd)
         return err->code;
-    f->info = *vibd_file_reader_info(f->rd);
+    f->info = *vib_sound_info_of(f->rd);
     size_t per = 65536 / f->info.channels;
     f->chunk_frames = per < 1 ? 1 : per > 4096 ? 4096 : per;
     f->buf = malloc(f->chunk_frames * f->info.channels * sizeof *f->buf);

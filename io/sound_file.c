@@ -1,4 +1,4 @@
-#include "common/soundfile_input.h"
+#include "sound_file.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -10,10 +10,10 @@
 
 #include <sndfile.h>
 
-struct vibc_sound {
+struct vib_sound {
     SNDFILE *sf;
     char path[4096];
-    vibc_sound_info info;
+    vib_sound_info info;
     uint64_t frames_read;
 };
 
@@ -75,7 +75,7 @@ static SNDFILE *open_quietly(const char *path, SF_INFO *info, bool quiet)
     return sf;
 }
 
-vibc_sound *vibc_sound_open(const char *path, bool counts, bool quiet, vib_error *err)
+vib_sound *vib_sound_open(const char *path, bool counts, bool quiet, vib_error *err)
 {
     struct stat st;
     if (stat(path, &st) != 0) {
@@ -101,7 +101,7 @@ vibc_sound *vibc_sound_open(const char *path, bool counts, bool quiet, vib_error
         vib_fail(err, VIB_EDATA, "%s: not a sound file libsndfile can read (%s)", path, why);
         return NULL;
     }
-    vibc_sound *snd = calloc(1, sizeof *snd);
+    vib_sound *snd = calloc(1, sizeof *snd);
     if (!snd) {
         sf_close(sf);
         vib_fail(err, VIB_ENOMEM, "%s: out of memory", path);
@@ -128,14 +128,14 @@ vibc_sound *vibc_sound_open(const char *path, bool counts, bool quiet, vib_error
                  snd->info.format);
     if (problem[0]) {
         vib_fail(err, VIB_EDATA, "%s: %s", path, problem);
-        vibc_sound_close(snd);
+        vib_sound_close(snd);
         return NULL;
     }
     sf_command(sf, SFC_SET_NORM_DOUBLE, NULL, counts ? SF_FALSE : SF_TRUE);
     return snd;
 }
 
-void vibc_sound_close(vibc_sound *snd)
+void vib_sound_close(vib_sound *snd)
 {
     if (!snd)
         return;
@@ -143,9 +143,9 @@ void vibc_sound_close(vibc_sound *snd)
     free(snd);
 }
 
-const vibc_sound_info *vibc_sound_info_of(const vibc_sound *snd) { return &snd->info; }
+const vib_sound_info *vib_sound_info_of(const vib_sound *snd) { return &snd->info; }
 
-long vibc_sound_read(vibc_sound *snd, double *buf, size_t max_frames, vib_error *err)
+long vib_sound_read(vib_sound *snd, double *buf, size_t max_frames, vib_error *err)
 {
     sf_count_t got = sf_readf_double(snd->sf, buf, (sf_count_t)max_frames);
     if (got < 0 || sf_error(snd->sf) != SF_ERR_NO_ERROR)
@@ -157,4 +157,13 @@ long vibc_sound_read(vibc_sound *snd, double *buf, size_t max_frames, vib_error 
                         snd->path, (unsigned long long)snd->frames_read,
                         (unsigned long long)snd->info.frames);
     return (long)got;
+}
+
+int vib_sound_rewind(vib_sound *snd, vib_error *err)
+{
+    if (sf_seek(snd->sf, 0, SEEK_SET) != 0)
+        return vib_fail(err, VIB_EDATA, "%s: cannot go back to the start: %s", snd->path,
+                        sf_strerror(snd->sf));
+    snd->frames_read = 0;
+    return VIB_OK;
 }
