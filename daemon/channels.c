@@ -87,17 +87,6 @@ vibd_channel *vibd_channels_for_stream(vibd_channels *r, const char *name, const
     return ch;
 }
 
-/* Field by field (as config.c does): memcmp would see padding. */
-static bool analysis_equal(const vibd_analysis *a, const vibd_analysis *b)
-{
-    return a->n == b->n && a->window.kind == b->window.kind &&
-           a->window.param == b->window.param && a->window.symmetric == b->window.symmetric &&
-           a->overlap == b->overlap && a->scaling == b->scaling &&
-           a->average.mode == b->average.mode && a->average.k == b->average.k &&
-           a->detrend == b->detrend && a->peaks == b->peaks && a->fftw_check == b->fftw_check &&
-           a->history == b->history;
-}
-
 static void bind_to_config(vibd_channel *ch, const vibd_config *cfg,
                            const vibd_channel_config *cc)
 {
@@ -151,7 +140,7 @@ size_t vibd_channels_apply(vibd_channels *r, const vibd_config *old, const vibd_
             } else {
                 rc = err.code;
             }
-        } else if (old && !analysis_equal(&old->analysis, &cfg->analysis)) {
+        } else if (old && !vibd_analysis_same(&old->analysis, &cfg->analysis)) {
             rc = vibd_channel_reconfigure(ch, &cfg->analysis, "[analysis] defaults changed", &err);
         }
         if (rc) {

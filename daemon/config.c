@@ -789,7 +789,7 @@ static bool source_same(const vibd_source_config *a, const vibd_source_config *b
     return false;
 }
 
-static bool analysis_same(const vibd_analysis *a, const vibd_analysis *b)
+bool vibd_analysis_same(const vibd_analysis *a, const vibd_analysis *b)
 {
     return a->n == b->n && a->window.kind == b->window.kind &&
            a->window.param == b->window.param && a->window.symmetric == b->window.symmetric &&
@@ -821,7 +821,7 @@ bool vibd_channel_config_same(const vibd_config *a, const vibd_channel_config *c
         return false;
     return !strcmp(ca->name, cb->name) && !strcmp(ca->unit, cb->unit) &&
            ca->scale == cb->scale && ca->fs == cb->fs && ca->index == cb->index &&
-           analysis_same(&ca->analysis, &cb->analysis) && ca->has_can == cb->has_can &&
+           vibd_analysis_same(&ca->analysis, &cb->analysis) && ca->has_can == cb->has_can &&
            (!ca->has_can || mapping_same(&ca->can, &cb->can)) &&
            source_same(&a->sources[ca->source], &b->sources[cb->source]);
 }

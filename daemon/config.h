@@ -145,6 +145,10 @@ void vibd_config_defaults(vibd_config *cfg);
 const vibd_source_config *vibd_config_source(const vibd_config *cfg, const char *name);
 const vibd_channel_config *vibd_config_channel(const vibd_config *cfg, const char *name);
 
+/* Whether two sets of analysis settings are the same, field by field (memcmp
+ * would see padding). */
+bool vibd_analysis_same(const vibd_analysis *a, const vibd_analysis *b);
+
 /* True when a channel of configuration a and one of b have the same settings:
  * name, unit, scale, fs, index, effective analysis, CAN mapping, and the
  * settings of the sources they read from (a changed source is a new stream).
