@@ -230,13 +230,26 @@ int vib_window_fill(const vib_window_spec *spec, size_t n, double *w, vib_error 
 /* |W(f)| = |sum w[i] exp(-2 pi i f i / n)| at f in bins, summed directly. */
 static double dtft_magnitude(const double *w, size_t n, double bins)
 {
+    /* exp(-2 pi i f j / n) by rotation, anchored afresh from the exact phase
+     * every RESYNC samples: the recurrence's rounding stays ~RESYNC eps, and
+     * cos/sin run once per RESYNC samples instead of twice per sample (peak
+     * finders tabulate ~200 responses per window: this makes them cheap). */
+    enum { RESYNC = 256 };
+    double f = fmod(bins, (double)n);   /* f j mod n keeps phases small for large n */
+    double step = 2 * M_PI * f / (double)n;
+    double cs = cos(step), sn = sin(step);
     double re = 0, im = 0;
-    /* f i mod n keeps the phase argument small for large n. */
-    double f = fmod(bins, (double)n);
-    for (size_t i = 0; i < n; i++) {
-        double phase = 2 * M_PI * fmod(f * (double)i, (double)n) / (double)n;
-        re += w[i] * cos(phase);
-        im -= w[i] * sin(phase);
+    for (size_t j0 = 0; j0 < n; j0 += RESYNC) {
+        double phase = 2 * M_PI * fmod(f * (double)j0, (double)n) / (double)n;
+        double c = cos(phase), s = sin(phase);
+        size_t end = j0 + RESYNC < n ? j0 + RESYNC : n;
+        for (size_t j = j0; j < end; j++) {
+            re += w[j] * c;
+            im -= w[j] * s;
+            double c_next = c * cs - s * sn;
+            s = s * cs + c * sn;
+            c = c_next;
+        }
     }
     return hypot(re, im);
 }
