@@ -16,7 +16,7 @@ endif
 
 CC ?= cc
 PYTHON = /usr/bin/python3
-PKGS = fftw3 sndfile libzmq jansson inih
+PKGS = fftw3 sndfile libzmq jansson inih cairo
 
 # pkg-config is asked when a recipe runs (after deps), never while parsing.
 PC_CFLAGS = $(shell pkg-config --cflags $(PKGS))
@@ -29,8 +29,10 @@ LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
 
 LIB_SRC = $(wildcard lib/*.c)
 LIB_OBJ = $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
-# vibctl: its main, its subcommands (vibctl_*.c) and the client helpers.
-VIBCTL_SRC = clients/vibctl.c $(wildcard clients/vibctl_*.c) $(wildcard clients/common/*.c)
+# vibctl: its main, its subcommands (vibctl_*.c), the client helpers and the
+# plotting code (cairo).
+VIBCTL_SRC = clients/vibctl.c $(wildcard clients/vibctl_*.c) $(wildcard clients/common/*.c) \
+             $(wildcard clients/plot/*.c)
 VIBCTL_OBJ = $(VIBCTL_SRC:%.c=$(BUILD)/obj/%.o)
 # File I/O shared by the clients and the daemon (libsndfile reading).
 IO_SRC = $(wildcard io/*.c)
@@ -47,7 +49,7 @@ UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
 PROGS = $(BUILD)/vibctl $(BUILD)/vibsend $(BUILD)/vibbench $(BUILD)/vibdemo $(if $(wildcard daemon/main.c),$(BUILD)/vibd)
 
-.PHONY: all deps deps-test test unit cross run bench clean
+.PHONY: all deps deps-test deps-vm test test-vm unit cross run bench clean
 # Keep test objects: they are intermediate files make would otherwise delete.
 .SECONDARY:
 all: $(BUILD)/libvib.a $(PROGS)
@@ -56,6 +58,8 @@ deps:
 	@scripts/deps.sh build
 deps-test:
 	@scripts/deps.sh test
+deps-vm:
+	@scripts/deps.sh vm
 
 $(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
@@ -99,8 +103,13 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/libvibd.a $(BUILD)/libvib
 
 # The unit tests (cmocka) and the cross-checks against scipy (pytest), with one
 # summary at the end.  tests/run.sh exits non-zero if anything failed.
-test: deps-test all $(UNIT_BIN)
+test: deps-test deps-vm all $(UNIT_BIN)
 	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh
+
+# The CAN scenarios on a real kernel CAN stack (vcan) in a qemu VM; part of
+# `make test` too.
+test-vm: deps-vm all
+	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh vm
 
 unit: all $(UNIT_BIN)
 	@BUILD=$(BUILD) PYTHON=$(PYTHON) tests/run.sh unit

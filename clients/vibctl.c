@@ -18,6 +18,8 @@ static const struct {
     {"watch", vibctl_watch, "[CHANNEL] [--count N] [--seconds S]   spectra as they are published"},
     {"replay", vibctl_replay, "FILE [--pace P]   replay a recording through the daemon"},
     {"reset", vibctl_reset, "CHANNEL   restart the channel's averaging"},
+    {"damping", vibctl_damping, "FILE|CHANNEL [options]   free decays: damping by log decrement"},
+    {"plot", vibctl_plot, "spectrum CH | FILE | damping CH|FILE | windows  -o OUT.png|svg|pdf"},
 };
 
 /* Options given before the command ("vibctl -e tcp://host:5555 list") are

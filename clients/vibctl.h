@@ -6,6 +6,8 @@
 
 int vibctl_windows(int argc, char **argv);
 int vibctl_analyze(int argc, char **argv);
+/* Offline for a file, remote for a channel (docs/damping.md). */
+int vibctl_damping(int argc, char **argv);
 /* Remote commands (exit 0 ok, 1 error reply, 2 no daemon answering). */
 int vibctl_list(int argc, char **argv);
 int vibctl_status(int argc, char **argv);
@@ -14,5 +16,7 @@ int vibctl_history(int argc, char **argv);
 int vibctl_watch(int argc, char **argv);
 int vibctl_replay(int argc, char **argv);
 int vibctl_reset(int argc, char **argv);
+/* Pictures (PNG, SVG, PDF): remote or offline by its arguments. */
+int vibctl_plot(int argc, char **argv);
 
 #endif

@@ -6,6 +6,7 @@
  * blocks; exp: the final state; none: the last block). */
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,6 +47,8 @@ typedef struct {
     unsigned count;
     bool done, have;
     uint64_t first_sample, end_sample;
+    vib_diagnostics diag;          /* the reported result's, when have_diag */
+    bool have_diag;
 } channel_job;
 
 static void usage(FILE *out)
@@ -70,7 +73,20 @@ static void usage(FILE *out)
           "  --fftw-check K   verify one transform in K against FFTW (default 0: off)\n"
           "  --format F       json, csv or table (default json)\n"
           "  --spectrum       table format: list every line, not only the peaks\n"
-          "  --help           this text\n",
+          "  --help           this text\n"
+          "diagnostics (docs/diagnostics.md; on by default):\n"
+          "  --expect-hz F[,F...]  expected excitation frequencies, Hz (aliasing rule 1)\n"
+          "  --sensor-bw-hz F  the sensor's bandwidth, Hz (aliasing rule 3)\n"
+          "  --aa-filter-hz F  the anti-alias filter's cutoff, Hz (aliasing rule 3)\n"
+          "  --alias-edge F   the top band starts at F fs/2 (default 0.8)\n"
+          "  --alias-edge-ratio F  top-band power share above F: possible (default 0.05)\n"
+          "  --alias-peak-rel F  aliasing peaks hold F times the largest line (default 0.001)\n"
+          "  --leakage-possible F, --leakage-likely F  leakage score thresholds\n"
+          "                   (default 0.01, 0.05)\n"
+          "  --leakage-tone-rel F  a tone's line holds F times the median line (default 100)\n"
+          "  --max-missing F  blocks missing more than this fraction are skipped (default 0.2)\n"
+          "  --gap-energy-likely F  fitted blocks losing more window energy: likely (0.1)\n"
+          "  --no-diagnostics don't evaluate them\n",
           out);
 }
 
@@ -102,7 +118,62 @@ static void set_defaults(options *o)
     o->an.average.mode = VIB_AVG_LINEAR;
     o->an.average.k = 0;
     o->an.peaks = 5;
+    o->an.diagnostics = true;
+    vib_diag_config_defaults(&o->an.diag);
     o->format = VIBC_FORMAT_JSON;
+}
+
+/* "F[,F...]" -> the expected frequencies. */
+static int parse_expect(const char *val, vib_diag_config *d, vib_error *err)
+{
+    d->nexpect = 0;
+    const char *p = val;
+    for (;;) {
+        const char *end = strchr(p, ',');
+        size_t len = end ? (size_t)(end - p) : strlen(p);
+        char text[64];
+        if (len >= sizeof text)
+            return vib_fail(err, VIB_EINVAL, "--expect-hz '%s': an entry longer than %zu "
+                            "characters", val, sizeof text - 1);
+        memcpy(text, p, len);
+        text[len] = 0;
+        if (d->nexpect >= VIB_DIAG_MAX_EXPECT)
+            return vib_fail(err, VIB_ERANGE, "--expect-hz '%s': more than %d frequencies", val,
+                            VIB_DIAG_MAX_EXPECT);
+        double f;
+        if (vibc_parse_double("--expect-hz", text, &f, err))
+            return err->code;
+        if (!(f > 0))
+            return vib_fail(err, VIB_ERANGE, "--expect-hz %s: must be positive", text);
+        d->expect_hz[d->nexpect++] = f;
+        if (!end)
+            return VIB_OK;
+        p = end + 1;
+    }
+}
+
+/* The diagnostics options that take one number: name -> field. */
+static double *diag_field(vib_diag_config *d, const char *name)
+{
+    static const struct {
+        const char *name;
+        size_t offset;
+    } fields[] = {
+        {"--sensor-bw-hz", offsetof(vib_diag_config, sensor_bw_hz)},
+        {"--aa-filter-hz", offsetof(vib_diag_config, aa_filter_hz)},
+        {"--alias-edge", offsetof(vib_diag_config, alias_edge)},
+        {"--alias-edge-ratio", offsetof(vib_diag_config, alias_edge_ratio)},
+        {"--alias-peak-rel", offsetof(vib_diag_config, alias_peak_rel)},
+        {"--leakage-possible", offsetof(vib_diag_config, leakage_possible)},
+        {"--leakage-likely", offsetof(vib_diag_config, leakage_likely)},
+        {"--leakage-tone-rel", offsetof(vib_diag_config, leakage_tone_rel)},
+        {"--max-missing", offsetof(vib_diag_config, max_missing)},
+        {"--gap-energy-likely", offsetof(vib_diag_config, gap_energy_likely)},
+    };
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++)
+        if (!strcmp(name, fields[i].name))
+            return (double *)((char *)d + fields[i].offset);
+    return NULL;
 }
 
 /* One option with its value; "--name value" and "--name=value" both work. */
@@ -152,6 +223,12 @@ static int apply_option(options *o, const char *name, const char *val, vib_error
     } else if (!strcmp(name, "--format")) {
         if (vibc_format_parse(val, &o->format, err))
             return err->code;
+    } else if (!strcmp(name, "--expect-hz")) {
+        if (parse_expect(val, &o->an.diag, err))
+            return err->code;
+    } else if (diag_field(&o->an.diag, name)) {
+        if (vibc_parse_double(name, val, diag_field(&o->an.diag, name), err))
+            return err->code;
     } else {
         return vib_fail(err, VIB_EINVAL, "unknown option '%s' (try 'vibctl analyze --help')",
                         name);
@@ -178,6 +255,10 @@ static int parse_args(int argc, char **argv, options *o)
             o->all_lines = true;
             continue;
         }
+        if (!strcmp(arg, "--no-diagnostics")) {
+            o->an.diagnostics = false;
+            continue;
+        }
         if (strncmp(arg, "--", 2) || !arg[2]) {
             if (o->file)
                 return fail("more than one file given ('%s' and '%s')", o->file, arg);
@@ -201,6 +282,8 @@ static int parse_args(int argc, char **argv, options *o)
     }
     if (!o->file)
         return fail("no file given (usage: vibctl analyze FILE [options]; try --help)");
+    if (vib_diag_config_check(&o->an.diag, &err))
+        return fail("diagnostics option: %s", err.msg);
     return -1;
 }
 
@@ -241,6 +324,9 @@ static void keep_result(void *ctx, const vib_analyzer_result *res)
     job->have = true;
     job->first_sample = res->first_sample;
     job->end_sample = res->end_sample;
+    job->have_diag = res->diag != NULL;
+    if (res->diag)
+        job->diag = *res->diag;
 }
 
 static int setup_job(channel_job *job, unsigned ch, const options *o,
@@ -317,10 +403,11 @@ static int check_nonfinite(const channel_job *jobs, unsigned njobs, const char *
         vib_analyzer_stats_get(jobs[j].an, &s);
         if (s.blocks == 0)
             return vib_fail(err, VIB_EDATA,
-                            "%s channel %u: every block holds NaN/Inf samples (%llu non-finite "
-                            "samples, %llu blocks skipped): nothing to analyse",
+                            "%s channel %u: every block misses more than max_missing of its "
+                            "samples (%llu non-finite samples, %llu blocks skipped): nothing to "
+                            "analyse",
                             file, jobs[j].index, (unsigned long long)s.nonfinite_samples,
-                            (unsigned long long)s.blocks_skipped_nonfinite);
+                            (unsigned long long)s.blocks_skipped);
     }
     for (unsigned j = 0; j < njobs; j++) {
         vib_analyzer_stats s;
@@ -328,9 +415,9 @@ static int check_nonfinite(const channel_job *jobs, unsigned njobs, const char *
         if (s.nonfinite_samples)
             fprintf(stderr,
                     "vibctl analyze: warning: %s channel %u: %llu non-finite samples, "
-                    "%llu blocks skipped\n",
+                    "%llu blocks fitted over them, %llu blocks skipped\n",
                     file, jobs[j].index, (unsigned long long)s.nonfinite_samples,
-                    (unsigned long long)s.blocks_skipped_nonfinite);
+                    (unsigned long long)s.blocks_gapped, (unsigned long long)s.blocks_skipped);
     }
     return VIB_OK;
 }
@@ -373,6 +460,7 @@ static void fill_report(vibc_spectrum_report *r, report_text *t, const channel_j
         .first_sample = job->first_sample,
         .end_sample = job->end_sample,
         .dft_checked = ac->fftw_check > 0,
+        .diag = job->have_diag ? &job->diag : NULL,
     };
     vib_analyzer_stats_get(job->an, &r->stats);
 }

@@ -102,25 +102,22 @@ static void error_frame(vibd_can_router *r, vibd_source *s, const vib_can_frame 
     vibd_log_limited(&r->limit, VIBD_LOG_WARNING, "%s", s->error);
 }
 
-/* A counter gap: counted, and the partial block discarded (see the header). */
-static void gap(vibd_can_route *rt, vibd_source *s, const vib_can_result *res)
+/* A counter gap: counted, and its missing positions pushed into the channel
+ * as a gap (see the header): nothing is discarded, the analysis goes on. */
+static void gap(vibd_can_route *rt, vibd_source *s, const vib_can_result *res,
+                const vibd_sink *sink)
 {
     rt->gaps++;
     vibd_channel *ch = rt->ch;
     if (!ch)
         return;
-    uint64_t pending = vibd_channel_pending(ch);
-    char why[160];
-    snprintf(why, sizeof why, "CAN counter gap: %u frames (%llu samples) lost", res->dropped_frames,
-             (unsigned long long)res->missing_samples);
-    vibd_analysis a = ch->analysis;
-    vib_error err;
-    if (vibd_channel_reconfigure(ch, &a, why, &err))
-        vibd_channel_error(ch, "channel %s: %s", ch->name, err.msg);
-    rt->gap_discarded += pending;
-    vibd_channel_error(ch, "channel %s: [source %s] %s, counter %d: the partial block of %llu "
-                       "samples is discarded", ch->name, s->name, why, res->counter,
-                       (unsigned long long)pending);
+    rt->gap_positions += res->missing_samples;
+    vibd_channel_push_gap(ch, res->missing_samples, sink->pub);
+    vibd_channel_error(ch, "channel %s: [source %s] CAN counter gap: %u frames (%llu samples) "
+                       "lost, counter %d: %llu missing positions, the blocks over them fitted "
+                       "by least squares (or skipped beyond max_missing)", ch->name, s->name,
+                       res->dropped_frames, (unsigned long long)res->missing_samples,
+                       res->counter, (unsigned long long)res->missing_samples);
 }
 
 void vibd_can_router_frame(vibd_can_router *r, vibd_source *s, const vib_can_frame *f,
@@ -155,7 +152,7 @@ void vibd_can_router_frame(vibd_can_router *r, vibd_source *s, const vib_can_fra
             continue;
         }
         if (res.dropped_frames)
-            gap(rt, s, &res);
+            gap(rt, s, &res, sink);
         vibd_channel *ch = rt->ch;
         if (!ch) {
             rt->no_channel += res.nsamples;
@@ -205,6 +202,7 @@ static json_t *route_json(const vibd_can_route *rt)
     for (int k = 1; k < VIB_CAN_STATUS_COUNT; k++)
         bad |= set_u64(rej, vib_can_status_name((vib_can_status)k), st.frames[k]);
     bad |= set_u64(drop, "gap", rt->gap_discarded) | set_u64(drop, "no_channel", rt->no_channel);
+    bad |= set_u64(o, "gap_positions", rt->gap_positions);
     bad |= set_u64(o, "frames", st.frames[VIB_CAN_STATUS_OK]) |
            json_object_set_new(o, "rejected", rej) |
            set_u64(o, "gaps", rt->gaps) |

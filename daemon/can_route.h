@@ -3,11 +3,12 @@
  * can_id (and standard/extended) to every mapping of that id.  Error frames
  * are counted by class (bus-off, error-passive, controller overflow, other).
  *
- * A counter gap (seq_byte) is never stitched over: the lost frames and their
- * samples are counted, and since channels have no "missing samples" call yet,
- * the channel's block accumulation restarts at the gap (its partial block is
- * discarded, counted in the route's dropped.gap and the channel's
- * dropped.restart) and its time base restarts at the frame after the gap.
+ * A counter gap (seq_byte) is never stitched over nor zero-filled: the lost
+ * frames and their samples are counted, and the missing positions are pushed
+ * into the channel as a gap (vibd_channel_push_gap): the blocks over it are
+ * fitted by least squares over the samples present, or skipped when they
+ * miss more than max_missing; the time base runs on (gaps are stream
+ * positions).  Nothing is discarded: dropped.gap stays 0 (kept for clients).
  *
  * Binding happens once, on the first frame or timer (the sink carries the
  * config and the channel registry): channel pointers are kept, which is safe
@@ -31,7 +32,9 @@ typedef struct {
     vibd_channel *ch;                 /* NULL: not in the registry (it failed to start) */
     vib_can_decoder *dec;
     uint64_t gaps;                    /* counter gaps seen */
-    uint64_t gap_discarded;           /* pending samples discarded at gaps */
+    uint64_t gap_discarded;           /* pending samples discarded at gaps: 0 since gaps are
+                                         fitted (kept for the status key dropped.gap) */
+    uint64_t gap_positions;           /* missing positions pushed into the channel */
     uint64_t no_channel;              /* samples decoded for a channel that is missing */
 } vibd_can_route;
 

@@ -160,6 +160,14 @@ int vibd_can_socket_open(const char *ifname, bool fd_frames, const vib_can_mappi
         return fail(s, err, ifname, "SO_TIMESTAMP");
     if (setsockopt(s, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on) < 0)
         return fail(s, err, ifname, "SO_RXQ_OVFL");
+    /* A larger receive queue than the default (rmem_default, ~200 kB: a few
+     * hundred frames, a fraction of a second of a fast sensor), as candump
+     * -r does: forced when allowed (CAP_NET_ADMIN), else as far as
+     * net.core.rmem_max lets it.  Not getting it is no error: the kernel
+     * drops counted in SO_RXQ_OVFL say what it costs. */
+    int rcvbuf = VIBD_CAN_RCVBUF;
+    if (setsockopt(s, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf) < 0)
+        (void)setsockopt(s, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;

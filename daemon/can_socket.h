@@ -35,9 +35,12 @@ bool vibd_can_from_kernel(const void *buf, size_t len, vib_can_frame *out);
 int vibd_can_read(vibd_can_reader *rd, int fd, size_t max, vibd_can_router *r, vibd_source *s,
                   const vibd_sink *sink);
 
+#define VIBD_CAN_RCVBUF (1 << 20)   /* bytes of receive queue asked for (SO_RCVBUF) */
+
 /* The socket: non-blocking, bound to ifname, error frames (bus-off,
  * controller problems) and SO_TIMESTAMP / SO_RXQ_OVFL on, CAN FD frames if
- * fd, kernel filters for maps[0..n-1] (none: no data frames at all).
+ * fd, kernel filters for maps[0..n-1] (none: no data frames at all), a
+ * receive queue of VIBD_CAN_RCVBUF (as far as the kernel allows).
  * Returns the fd, or -1 with errno set and err naming the step that failed. */
 int vibd_can_socket_open(const char *ifname, bool fd, const vib_can_mapping *maps, size_t n,
                          vib_error *err);

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "channels.h"
 #include "log.h"
 #include "msg_json.h"
 
@@ -78,6 +79,7 @@ void vibd_channel_destroy(vibd_channel *ch)
     if (!ch)
         return;
     vib_analyzer_destroy(ch->an);
+    vibd_damping_track_destroy(ch->damping);
     free_history(ch);
     free(ch);
 }
@@ -88,12 +90,7 @@ static uint64_t analysed_now(const vibd_channel *ch)
         return 0;
     vib_analyzer_stats s;
     vib_analyzer_stats_get(ch->an, &s);
-    uint64_t blocks = s.blocks + s.blocks_skipped_nonfinite;
-    if (!blocks)
-        return 0;
-    /* Block k covers [k * hop, k * hop + n). */
-    uint64_t end = (blocks - 1) * (uint64_t)vib_analyzer_hop(ch->an) + ch->analysis.n;
-    return end < s.samples_in ? end : s.samples_in;
+    return s.samples_analysed;
 }
 
 uint64_t vibd_channel_analysed(const vibd_channel *ch)
@@ -107,7 +104,7 @@ uint64_t vibd_channel_pending(const vibd_channel *ch)
         return 0;
     vib_analyzer_stats s;
     vib_analyzer_stats_get(ch->an, &s);
-    return s.samples_in - analysed_now(ch);
+    return s.samples_pending;
 }
 
 /* Retires the analyzer: its counters go into the totals, its pending samples
@@ -120,8 +117,11 @@ static void retire_analyzer(vibd_channel *ch)
     vib_analyzer_stats_get(ch->an, &s);
     vib_analyzer_stats *b = &ch->c.before;
     b->samples_in += s.samples_in;
+    b->samples_analysed += s.samples_analysed;
+    b->gap_samples += s.gap_samples;
     b->blocks += s.blocks;
-    b->blocks_skipped_nonfinite += s.blocks_skipped_nonfinite;
+    b->blocks_gapped += s.blocks_gapped;
+    b->blocks_skipped += s.blocks_skipped;
     b->nonfinite_samples += s.nonfinite_samples;
     b->spectra += s.spectra;
     b->dft_checked += s.dft_checked;
@@ -131,6 +131,8 @@ static void retire_analyzer(vibd_channel *ch)
     ch->c.dropped_restart += vibd_channel_pending(ch);
     vib_analyzer_destroy(ch->an);
     ch->an = NULL;
+    vibd_damping_track_destroy(ch->damping);
+    ch->damping = NULL;
 }
 
 static int make_analyzer(vibd_channel *ch, double fs, vib_error *err)
@@ -149,6 +151,18 @@ static int make_analyzer(vibd_channel *ch, double fs, vib_error *err)
     }
     ch->fs = fs;
     ch->state = VIBD_CH_RUNNING;
+    ch->damping_error[0] = '\0';
+    if (ch->analysis.damping) {
+        /* Without it the spectra go on: logged, kept for status (not an
+         * error of the channel: e.g. a rate too low for decay analysis). */
+        vib_error derr = {0};
+        ch->damping = vibd_damping_track_create(ch->name, &ch->analysis.damping_cfg, fs, &derr);
+        if (!ch->damping) {
+            snprintf(ch->damping_error, sizeof ch->damping_error,
+                     "channel %s: no damping at fs = %.17g: %s", ch->name, fs, derr.msg);
+            vibd_log(VIBD_LOG_WARNING, "%s", ch->damping_error);
+        }
+    }
     return VIB_OK;
 }
 
@@ -208,10 +222,86 @@ void vibd_channel_set_time(vibd_channel *ch, double t)
 {
     if (!ch->an)
         return;
-    vib_analyzer_stats s;
-    vib_analyzer_stats_get(ch->an, &s);
-    ch->t_origin = t - (double)s.samples_in / ch->fs;
+    /* Stream positions, gaps included: a gap moves time on like samples. */
+    ch->t_origin = t - (double)vib_analyzer_position(ch->an) / ch->fs;
     ch->have_origin = true;
+}
+
+bool vibd_channel_next_time(const vibd_channel *ch, double *t)
+{
+    if (!ch->an || !ch->have_origin)
+        return false;
+    *t = ch->t_origin + (double)vib_analyzer_position(ch->an) / ch->fs;
+    return true;
+}
+
+vibd_damping_track *vibd_channel_damping(const vibd_channel *ch) { return ch->damping; }
+
+/* Rule 4: a slower channel of the same sensor is checked against the latest
+ * peaks of each faster one. */
+static void cross_check(vibd_channel *ch, vib_spectrum_header *h)
+{
+    if (!ch->analysis.sensor[0] || !ch->registry || !h->has_diag)
+        return;
+    size_t n = vibd_channels_count(ch->registry);
+    for (size_t i = 0; i < n; i++) {
+        const vibd_channel *o = vibd_channels_at(ch->registry, i);
+        if (o == ch || !(o->fs > ch->fs) || strcmp(o->analysis.sensor, ch->analysis.sensor))
+            continue;
+        const vibd_spectrum_slot *last = vibd_channel_history_at(o, o->hist_count - 1);
+        if (!last || !last->header.npeaks)
+            continue;
+        vib_alias_cross_check(last->header.peaks, last->header.npeaks, o->fs, h->peaks,
+                              h->npeaks, h->fs, h->df, o->name, &h->diag.aliasing);
+    }
+}
+
+static const vib_diag_verdict *verdict_of(const vib_diagnostics *d, size_t kind)
+{
+    return kind == 0 ? &d->aliasing.v : kind == 1 ? &d->leakage.v : &d->gaps.v;
+}
+
+/* alert/<channel> for each diagnostic whose risk changed.  Rare: allocating
+ * the JSON here is not on the per-block path. */
+static void alerts(vibd_channel *ch, const vib_spectrum_header *h)
+{
+    static const char *const kinds[VIBD_DIAG_KINDS] = {"aliasing", "leakage", "gaps"};
+    if (!h->has_diag)
+        return;
+    for (size_t k = 0; k < VIBD_DIAG_KINDS; k++) {
+        const vib_diag_verdict *v = verdict_of(&h->diag, k);
+        vib_risk prev = ch->risk[k];
+        if (v->risk == prev)
+            continue;
+        ch->risk[k] = v->risk;
+        char text[VIB_DIAG_MAX_REASONS * (VIB_DIAG_REASON_LEN + 2) + 1] = "";
+        size_t used = 0;
+        json_t *reasons = json_array();
+        for (size_t r = 0; r < v->nreasons && r < VIB_DIAG_MAX_REASONS; r++) {
+            json_array_append_new(reasons, json_string(v->reasons[r]));
+            int w = snprintf(text + used, sizeof text - used, "%s%s", used ? "; " : "",
+                             v->reasons[r]);
+            if (w > 0 && (size_t)w < sizeof text - used)
+                used += (size_t)w;
+        }
+        vibd_log(v->risk > prev ? VIBD_LOG_WARNING : VIBD_LOG_INFO,
+                 "channel %s: %s %s (was %s)%s%s", ch->name, kinds[k], vib_risk_name(v->risk),
+                 vib_risk_name(prev), used ? ": " : "", text);
+        json_t *o = json_pack("{s:s, s:s, s:o, s:s, s:s, s:s, s:o}", "type", "alert", "channel",
+                              ch->name, "t", vib_json_number(h->t_end), "diagnostic", kinds[k],
+                              "risk", vib_risk_name(v->risk), "previous", vib_risk_name(prev),
+                              "reasons", reasons ? reasons : json_array());
+        if (!o) {
+            vibd_channel_error(ch, "channel %s: alert %s not published: out of memory",
+                               ch->name, kinds[k]);
+            continue;
+        }
+        if (ch->pub) {
+            vibd_publisher_event(ch->pub, "alert", ch->name, o);
+            ch->c.alerts++;
+        }
+        json_decref(o);
+    }
 }
 
 static void on_result(void *ctx, const vib_analyzer_result *res)
@@ -227,12 +317,14 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
                            (unsigned long long)ch->seq, err.msg);
         return;
     }
+    cross_check(ch, &slot->header);
     ch->seq++;
     ch->hist_next = (ch->hist_next + 1) % ch->hist_cap;
     if (ch->hist_count < ch->hist_cap)
         ch->hist_count++;
     if (ch->pub)
         vibd_publisher_spectrum(ch->pub, &slot->header, slot->payload, res->lines * 4);
+    alerts(ch, &slot->header);
 }
 
 void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
@@ -246,6 +338,29 @@ void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t s
     ch->pub = pub;
     vib_analyzer_push(ch->an, x, count, stride, on_result, ch);
     ch->pub = NULL;
+    if (ch->damping)
+        vibd_damping_track_push(ch->damping, x, count, stride, ch->t_origin, pub);
+}
+
+void vibd_channel_push_gap(vibd_channel *ch, uint64_t positions, vibd_publisher *pub)
+{
+    if (!ch->an || !positions)
+        return;
+    ch->c.gaps++;
+    double cap = VIBD_GAP_MAX_S * ch->fs;
+    if ((double)positions > cap) {
+        ch->c.gaps_capped++;
+        vibd_log(VIBD_LOG_WARNING, "channel %s: a gap of %llu positions (%.6g s) is pushed as "
+                 "%.0f (%g s): the blocks over it are skipped either way", ch->name,
+                 (unsigned long long)positions, (double)positions / ch->fs, cap,
+                 VIBD_GAP_MAX_S);
+        positions = (uint64_t)cap;
+    }
+    ch->pub = pub;
+    vib_analyzer_push_gap(ch->an, positions, on_result, ch);
+    ch->pub = NULL;
+    if (ch->damping)
+        vibd_damping_track_gap(ch->damping, positions);
 }
 
 void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples)
@@ -312,6 +427,13 @@ json_t *vibd_channel_list_json(const vibd_channel *ch)
     return o;
 }
 
+/* The last published risk of each diagnostic. */
+static json_t *risk_json(const vibd_channel *ch)
+{
+    return json_pack("{s:s, s:s, s:s}", "aliasing", vib_risk_name(ch->risk[0]), "leakage",
+                     vib_risk_name(ch->risk[1]), "gaps", vib_risk_name(ch->risk[2]));
+}
+
 json_t *vibd_channel_status_json(const vibd_channel *ch)
 {
     vib_analyzer_stats s = ch->c.before, now = {0};
@@ -344,13 +466,29 @@ json_t *vibd_channel_status_json(const vibd_channel *ch)
            json_object_set_new(o, "dropped", drop) |
            set_u64(o, "messages", ch->c.messages) |
            set_u64(o, "blocks", s.blocks + now.blocks) |
-           set_u64(o, "blocks_skipped_nonfinite",
-                   s.blocks_skipped_nonfinite + now.blocks_skipped_nonfinite) |
+           set_u64(o, "blocks_gapped", s.blocks_gapped + now.blocks_gapped) |
+           set_u64(o, "blocks_skipped", s.blocks_skipped + now.blocks_skipped) |
+           set_u64(o, "blocks_skipped_missing", s.blocks_skipped + now.blocks_skipped) |
+           /* the name before gaps were fitted: the same count */
+           set_u64(o, "blocks_skipped_nonfinite", s.blocks_skipped + now.blocks_skipped) |
            set_u64(o, "nonfinite_samples", s.nonfinite_samples + now.nonfinite_samples) |
+           set_u64(o, "gap_samples", s.gap_samples + now.gap_samples) |
+           set_u64(o, "gaps", ch->c.gaps) |
+           set_u64(o, "gaps_capped", ch->c.gaps_capped) |
            set_u64(o, "spectra", ch->seq) |
            set_u64(o, "seq_gaps", ch->c.seq_gaps) |
            set_u64(o, "messages_lost", ch->c.messages_lost) |
            set_u64(o, "seq_backwards", ch->c.seq_backwards) |
+           set_u64(o, "t0_gaps", ch->c.t0_gaps) |
+           set_u64(o, "t0_backwards", ch->c.t0_backwards) |
+           set_u64(o, "alerts", ch->c.alerts) |
+           json_object_set_new(o, "risk", risk_json(ch)) |
+           json_object_set_new(o, "damping", ch->damping
+                                                 ? vibd_damping_track_stats_json(ch->damping)
+                                                 : json_null()) |
+           json_object_set_new(o, "damping_error", ch->damping_error[0]
+                                                       ? json_string(ch->damping_error)
+                                                       : json_null()) |
            set_u64(o, "restarts", ch->c.restarts) |
            json_object_set_new(o, "last_restart",
                                ch->last_restart[0] ? json_string(ch->last_restart)

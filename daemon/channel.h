@@ -6,8 +6,18 @@
  *
  * Accounting: samples_in = analysed + pending + dropped (by reason), where
  * analysed = samples that reached a block, pending = samples waiting in the
- * analyzer for their block.  A restart (fs or unit change, new settings on
- * SIGHUP) drops the pending samples, counted as "restart". */
+ * analyzer for their block (the analyzer's own exact counts).  A restart (fs
+ * or unit change, new settings on SIGHUP) drops the pending samples, counted
+ * as "restart".  Missing positions (CAN counter gaps, ingest seq/t0 gaps) are
+ * not samples: they are pushed as gaps (vibd_channel_push_gap), counted, and
+ * the blocks over them fitted by least squares or skipped (lib/analyzer.h).
+ *
+ * Diagnostics: each result's vib_diagnostics go into the spectrum header;
+ * a channel that declares a sensor is cross-checked against the latest
+ * peaks of faster channels of the same sensor (rule 4) before it is
+ * published; a change of risk of a diagnostic is published as
+ * "alert/<channel>" and logged.  Damping (when on): a vibd_damping_track is
+ * fed the same samples and gaps. */
 #ifndef VIBD_CHANNEL_H
 #define VIBD_CHANNEL_H
 
@@ -19,6 +29,7 @@
 
 #include "analyzer.h"
 #include "config.h"
+#include "damping_track.h"
 #include "ingest_msg.h"
 #include "publisher.h"
 #include "spectrum_msg.h"
@@ -45,11 +56,20 @@ typedef struct {
     vib_analyzer_stats before;        /* counters of analyzers since replaced */
     uint64_t messages;                /* ingest messages that carried samples for it */
     uint64_t seq_gaps, messages_lost, seq_backwards;
+    uint64_t gaps;                    /* gaps pushed (events; positions: the analyzer's
+                                         gap_samples) */
+    uint64_t gaps_capped;             /* of those, cut to VIBD_GAP_MAX_S of positions */
+    uint64_t t0_gaps, t0_backwards;   /* ingest t0 later / earlier than expected */
+    uint64_t alerts;                  /* alert/<channel> messages published */
     uint64_t restarts;
     uint64_t errors;
 } vibd_channel_counters;
 
 #define VIBD_TEXT_LEN 512
+#define VIBD_DIAG_KINDS 3                 /* aliasing, leakage, gaps */
+#define VIBD_GAP_MAX_S 3600.0             /* a longer gap is pushed as this many seconds */
+
+struct vibd_channels;
 
 typedef struct vibd_channel {
     char name[VIB_CHANNEL_NAME_MAX + 1];
@@ -72,6 +92,10 @@ typedef struct vibd_channel {
     char last_error[VIBD_TEXT_LEN];
     char last_restart[VIBD_TEXT_LEN];
     vibd_publisher *pub;              /* set for the duration of a push */
+    struct vibd_channels *registry;   /* the channels of its sensor (rule 4); may be NULL */
+    vibd_damping_track *damping;      /* NULL: damping off, fs not known, or it failed */
+    char damping_error[VIBD_TEXT_LEN];/* why the damping track could not be made, or "" */
+    vib_risk risk[VIBD_DIAG_KINDS];   /* last published risk of each diagnostic */
 } vibd_channel;
 
 /* fs = 0: not known yet (the source will tell). */
@@ -96,6 +120,18 @@ void vibd_channel_set_time(vibd_channel *ch, double t);
  * history and out through pub. */
 void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
                        vibd_publisher *pub);
+
+/* positions missing sample positions at the current stream position (a CAN
+ * counter gap, an ingest seq/t0 gap): the stream moves on without samples
+ * (no restart); at most VIBD_GAP_MAX_S * fs are pushed (a longer gap is
+ * counted in gaps_capped).  Ignored without an analyzer. */
+void vibd_channel_push_gap(vibd_channel *ch, uint64_t positions, vibd_publisher *pub);
+
+/* The time (s) of the next stream position; false when not known yet. */
+bool vibd_channel_next_time(const vibd_channel *ch, double *t);
+
+/* Its damping track (for the query command damping), NULL when off. */
+vibd_damping_track *vibd_channel_damping(const vibd_channel *ch);
 
 /* Samples lost before the analyzer (no analyzer, ...): counted by reason. */
 void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples);

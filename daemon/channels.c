@@ -45,6 +45,7 @@ static int add(vibd_channels *r, vibd_channel *ch, vib_error *err)
     if (r->count >= VIBD_CHANNELS_MAX)
         return vib_fail(err, VIB_ERANGE, "channel %s: the daemon already has %d channels, the "
                         "most it keeps", ch->name, VIBD_CHANNELS_MAX);
+    ch->registry = r;
     r->items[r->count++] = ch;
     return VIB_OK;
 }
@@ -131,6 +132,10 @@ size_t vibd_channels_apply(vibd_channels *r, const vibd_config *old, const vibd_
             vibd_channel *fresh = create_configured(cfg, nc, &err);
             if (fresh) {
                 fresh->seq = ch->seq;   /* subscribers see seq go on, not back */
+                /* alerts say what changed for subscribers: from the risks they saw */
+                memcpy(fresh->risk, ch->risk, sizeof fresh->risk);
+                fresh->c.alerts = ch->c.alerts;
+                fresh->registry = r;
                 fresh->c.restarts = ch->c.restarts + 1;
                 snprintf(fresh->last_restart, sizeof fresh->last_restart,
                          "channel %s: settings changed in the config: started afresh", ch->name);

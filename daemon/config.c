@@ -149,8 +149,179 @@ static bool in_list(const char *key, const char *const *list)
 
 /* ---- [analysis], and its keys in [channel] ------------------------------- */
 
-static const char *const analysis_keys[] = {"n", "window", "overlap", "scaling", "average",
-                                            "detrend", "peaks", "fftw_check", "history", NULL};
+static const char *const analysis_keys[] = {
+    "n", "window", "overlap", "scaling", "average", "detrend", "peaks", "fftw_check", "history",
+    "diagnostics", "alias_edge", "alias_edge_ratio", "alias_peak_rel", "leakage_possible",
+    "leakage_likely", "max_missing", "damping", "decay_trigger", "decay_max_s",
+    "damping_modes", "damping_floor_db", "damping_min_r2", NULL};
+
+/* Declarations of one channel: not allowed in [analysis]. */
+static const char *const declaration_keys[] = {"expect_hz", "sensor_bw_hz", "aa_filter_hz",
+                                               "sensor", NULL};
+
+/* A number in the interval lo..hi (open or closed at each end), else a
+ * message like "must be in (0, 1]". */
+static bool get_ranged(interp *it, const vibd_ini_section *sec, const vibd_ini_entry *e,
+                       double lo, bool lo_open, double hi, bool hi_open, double *dst)
+{
+    double d;
+    if (vibd_value_double(e->value, &d, it->why, sizeof it->why)) {
+        bad(it, sec, e, "%s", it->why);
+        return false;
+    }
+    if ((lo_open ? !(d > lo) : !(d >= lo)) || (hi_open ? !(d < hi) : !(d <= hi))) {
+        bad(it, sec, e, "must be in %c%g, %g%c", lo_open ? '(' : '[', lo, hi,
+            hi_open ? ')' : ']');
+        return false;
+    }
+    *dst = d;
+    return true;
+}
+
+/* The diagnostics and damping keys of [analysis] (and [channel]). */
+static unsigned quality_entry(interp *it, const vibd_ini_section *sec, vibd_ini_entry *e,
+                              vibd_analysis *a)
+{
+    static const struct {
+        const char *key;
+        unsigned bit;
+        double lo, hi;
+        bool lo_open, hi_open;
+    } ranges[] = {
+        {"alias_edge", VIBD_AN_ALIAS_EDGE, 0, 1, true, true},
+        {"alias_edge_ratio", VIBD_AN_ALIAS_EDGE_RATIO, 0, 1, true, false},
+        {"alias_peak_rel", VIBD_AN_ALIAS_PEAK_REL, 0, 1, true, false},
+        {"leakage_possible", VIBD_AN_LEAKAGE_POSSIBLE, 0, 1, true, false},
+        {"leakage_likely", VIBD_AN_LEAKAGE_LIKELY, 0, 1, true, false},
+        {"max_missing", VIBD_AN_MAX_MISSING, 0, 1, false, true},
+        {"decay_trigger", VIBD_AN_DECAY_TRIGGER, 1, VIBD_DECAY_TRIGGER_MAX, true, false},
+        {"decay_max_s", VIBD_AN_DECAY_MAX_S, 0, VIBD_DECAY_MAX_S_MAX, true, false},
+        {"damping_floor_db", VIBD_AN_DAMPING_FLOOR_DB, 0, 200, true, false},
+        {"damping_min_r2", VIBD_AN_DAMPING_MIN_R2, 0, 1, false, false},
+    };
+    double *dst[] = {&a->diag.alias_edge, &a->diag.alias_edge_ratio, &a->diag.alias_peak_rel,
+                     &a->diag.leakage_possible, &a->diag.leakage_likely, &a->diag.max_missing,
+                     &a->damping_cfg.decay_trigger, &a->damping_cfg.decay_max_s,
+                     &a->damping_cfg.mode_floor_db, &a->damping_cfg.min_r2};
+    const char *k = e->key;
+    for (size_t i = 0; i < sizeof ranges / sizeof ranges[0]; i++)
+        if (!strcmp(k, ranges[i].key)) {
+            get_ranged(it, sec, e, ranges[i].lo, ranges[i].lo_open, ranges[i].hi,
+                       ranges[i].hi_open, dst[i]);
+            return ranges[i].bit;
+        }
+    if (!strcmp(k, "diagnostics") || !strcmp(k, "damping")) {
+        bool *b = k[1] == 'i' ? &a->diagnostics : &a->damping;
+        if (vibd_value_bool(e->value, b, it->why, sizeof it->why))
+            bad(it, sec, e, "%s", it->why);
+        return k[1] == 'i' ? VIBD_AN_DIAGNOSTICS : VIBD_AN_DAMPING;
+    }
+    if (!strcmp(k, "damping_modes")) {
+        unsigned long long u;
+        if (vibd_value_uint(e->value, 1, VIB_DAMPING_MAX_MODES, &u, it->why, sizeof it->why))
+            bad(it, sec, e, "%s", it->why);
+        else
+            a->damping_cfg.max_modes = (size_t)u;
+        return VIBD_AN_DAMPING_MODES;
+    }
+    return 0;
+}
+
+/* expect_hz = F[,F...]: blanks around the commas allowed. */
+static void get_expect(interp *it, const vibd_ini_section *sec, const vibd_ini_entry *e,
+                       vib_diag_config *d)
+{
+    double f[VIB_DIAG_MAX_EXPECT];
+    size_t n = 0;
+    const char *p = e->value;
+    for (size_t item = 1;; item++) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        while (len && (*p == ' ' || *p == '\t'))
+            p++, len--;
+        while (len && (p[len - 1] == ' ' || p[len - 1] == '\t'))
+            len--;
+        char one[VIBD_TEXT_SIZE];
+        memcpy(one, p, len);
+        one[len] = '\0';
+        if (n == VIB_DIAG_MAX_EXPECT) {
+            bad(it, sec, e, "more than %d frequencies", VIB_DIAG_MAX_EXPECT);
+            return;
+        }
+        if (!len) {
+            bad(it, sec, e, "frequency %zu is empty (a list like 50, 100, 150)", item);
+            return;
+        }
+        if (vibd_value_double(one, &f[n], it->why, sizeof it->why)) {
+            bad(it, sec, e, "frequency %zu '%s': %s", item, one, it->why);
+            return;
+        }
+        if (!(f[n] > 0 && f[n] <= VIBD_DECLARED_HZ_MAX)) {
+            bad(it, sec, e, "frequency %zu '%s': must be in (0, %g] Hz", item, one,
+                VIBD_DECLARED_HZ_MAX);
+            return;
+        }
+        n++;
+        if (!comma)
+            break;
+        p = comma + 1;
+    }
+    memcpy(d->expect_hz, f, n * sizeof f[0]);
+    d->nexpect = n;
+}
+
+/* The channel-only declarations: expect_hz, sensor_bw_hz, aa_filter_hz, sensor. */
+static unsigned declaration_entry(interp *it, const vibd_ini_section *sec, vibd_ini_entry *e,
+                                  vibd_analysis *a)
+{
+    const char *k = e->key;
+    unsigned bit;
+    if (!strcmp(k, "expect_hz")) {
+        bit = VIBD_AN_EXPECT_HZ;
+        get_expect(it, sec, e, &a->diag);
+    } else if (!strcmp(k, "sensor_bw_hz") || !strcmp(k, "aa_filter_hz")) {
+        bool bw = k[0] == 's';
+        bit = bw ? VIBD_AN_SENSOR_BW_HZ : VIBD_AN_AA_FILTER_HZ;
+        double *dst = bw ? &a->diag.sensor_bw_hz : &a->diag.aa_filter_hz;
+        double d;
+        if (vibd_value_double(e->value, &d, it->why, sizeof it->why))
+            bad(it, sec, e, "%s", it->why);
+        else if (!(d > 0 && d <= VIBD_DECLARED_HZ_MAX))
+            bad(it, sec, e, "must be in (0, %g] Hz", VIBD_DECLARED_HZ_MAX);
+        else
+            *dst = d;
+    } else if (!strcmp(k, "sensor")) {
+        bit = VIBD_AN_SENSOR;
+        if (!vibd_config_name_valid(e->value) || strlen(e->value) > VIB_DIAG_SENSOR_MAX)
+            bad(it, sec, e, "not a sensor name (1 to %d characters of A-Z a-z 0-9 _ . -)",
+                VIB_DIAG_SENSOR_MAX);
+        else
+            copy_text(a->sensor, sizeof a->sensor, e->value);
+    } else {
+        return 0;
+    }
+    e->used = true;
+    return bit;
+}
+
+/* Checks across keys of the diagnostics and damping settings a, at the
+ * section's line (the single keys were checked where they were read). */
+static void check_quality(interp *it, const vibd_ini_section *sec, const vibd_analysis *a)
+{
+    const vib_diag_config *d = &a->diag;
+    if (d->leakage_possible > d->leakage_likely) {
+        vibd_problem_add(it->probs, it->file, sec->line, sec->label,
+                         "leakage_possible = %g above leakage_likely = %g: the threshold of "
+                         "possible must not exceed that of likely", d->leakage_possible,
+                         d->leakage_likely);
+        return;
+    }
+    vib_error err = {0};
+    if (vib_diag_config_check(d, &err))
+        vibd_problem_add(it->probs, it->file, sec->line, sec->label, "%s", err.msg);
+    else if (vib_damping_config_check(&a->damping_cfg, &err))
+        vibd_problem_add(it->probs, it->file, sec->line, sec->label, "%s", err.msg);
+}
 
 /* The key's VIBD_AN_* bit if e is an analysis key (parsed into a, errors
  * reported), else 0. */
@@ -210,7 +381,7 @@ static unsigned analysis_entry(interp *it, const vibd_ini_section *sec, vibd_ini
             bad(it, sec, e, "%s", it->why);
         else
             a->history = (unsigned)u;
-    } else {
+    } else if (!(bit = quality_entry(it, sec, e, a))) {
         return 0;
     }
     e->used = true;
@@ -227,12 +398,24 @@ static void check_history(interp *it, const vibd_ini_section *sec, const vibd_an
                          a->history, a->n, bytes >> 20, VIBD_HISTORY_BYTES_MAX >> 20);
 }
 
+static const char *analysis_hint(interp *it, const vibd_ini_section *sec, const char *key,
+                                 const void *ctx)
+{
+    (void)it, (void)sec, (void)ctx;
+    if (in_list(key, declaration_keys))
+        return "a declaration of one channel: it belongs in a [channel] section";
+    return NULL;
+}
+
 static void do_analysis(interp *it, const vibd_ini_section *sec)
 {
+    size_t before = it->probs->count + it->probs->more;
     for (size_t i = sec->first; i < sec->first + sec->count; i++)
         analysis_entry(it, sec, &it->doc->entries[i], &it->cfg->analysis);
     check_history(it, sec, &it->cfg->analysis);
-    report_unused(it, sec, NULL, NULL);
+    if (it->probs->count + it->probs->more == before)
+        check_quality(it, sec, &it->cfg->analysis);
+    report_unused(it, sec, analysis_hint, NULL);
 }
 
 /* ---- [daemon] ------------------------------------------------------------ */
@@ -243,6 +426,8 @@ static const char *daemon_hint(interp *it, const vibd_ini_section *sec, const ch
     (void)it, (void)sec, (void)ctx;
     if (in_list(key, analysis_keys))
         return "an analysis setting: it belongs in [analysis] or a [channel]";
+    if (in_list(key, declaration_keys))
+        return "a declaration of one channel: it belongs in a [channel] section";
     return "unknown key (keys of [daemon]: query, publish, ingest, recordings, auto_channels, "
            "log_level)";
 }
@@ -540,11 +725,20 @@ static void do_channel(interp *it, const vibd_ini_section *sec)
 
     /* Keys every channel has. */
     vibd_analysis over = cfg->analysis;
-    for (size_t i = sec->first; i < sec->first + sec->count; i++)
-        ch->overrides |= analysis_entry(it, sec, &it->doc->entries[i], &over);
+    size_t before = it->probs->count + it->probs->more;
+    for (size_t i = sec->first; i < sec->first + sec->count; i++) {
+        vibd_ini_entry *x = &it->doc->entries[i];
+        unsigned bit = analysis_entry(it, sec, x, &over);
+        ch->overrides |= bit ? bit : declaration_entry(it, sec, x, &over);
+    }
     ch->analysis = over;
     if (ch->overrides & (VIBD_AN_N | VIBD_AN_HISTORY))
         check_history(it, sec, &ch->analysis);
+    if ((ch->overrides & ~(VIBD_AN_N | VIBD_AN_WINDOW | VIBD_AN_OVERLAP | VIBD_AN_SCALING |
+                           VIBD_AN_AVERAGE | VIBD_AN_DETREND | VIBD_AN_PEAKS |
+                           VIBD_AN_FFTW_CHECK | VIBD_AN_HISTORY)) &&
+        it->probs->count + it->probs->more == before)
+        check_quality(it, sec, &ch->analysis);
     vibd_ini_entry *e = take(it, sec, "unit");
     if (e && !e->value[0])
         bad(it, sec, e, "empty value (leave unit out for a dimensionless channel)");
@@ -626,6 +820,10 @@ void vibd_config_defaults(vibd_config *cfg)
     a->peaks = 5;
     a->fftw_check = 100;
     a->history = 16;
+    a->diagnostics = true;
+    vib_diag_config_defaults(&a->diag);
+    a->damping = true;
+    vib_damping_config_defaults(&a->damping_cfg);
 }
 
 int vibd_config_parse(const char *name, const char *text, size_t len, vibd_config *cfg,
@@ -789,6 +987,26 @@ static bool source_same(const vibd_source_config *a, const vibd_source_config *b
     return false;
 }
 
+static bool diag_same(const vib_diag_config *a, const vib_diag_config *b)
+{
+    if (a->nexpect != b->nexpect)
+        return false;
+    for (size_t i = 0; i < a->nexpect && i < VIB_DIAG_MAX_EXPECT; i++)
+        if (a->expect_hz[i] != b->expect_hz[i])
+            return false;
+    return a->sensor_bw_hz == b->sensor_bw_hz && a->aa_filter_hz == b->aa_filter_hz &&
+           a->alias_edge == b->alias_edge && a->alias_edge_ratio == b->alias_edge_ratio &&
+           a->alias_peak_rel == b->alias_peak_rel && a->leakage_possible == b->leakage_possible &&
+           a->leakage_likely == b->leakage_likely && a->max_missing == b->max_missing;
+}
+
+static bool damping_same(const vib_damping_config *a, const vib_damping_config *b)
+{
+    return a->decay_trigger == b->decay_trigger && a->decay_max_s == b->decay_max_s &&
+           a->max_modes == b->max_modes && a->mode_floor_db == b->mode_floor_db &&
+           a->min_r2 == b->min_r2;
+}
+
 bool vibd_analysis_same(const vibd_analysis *a, const vibd_analysis *b)
 {
     return a->n == b->n && a->window.kind == b->window.kind &&
@@ -796,7 +1014,9 @@ bool vibd_analysis_same(const vibd_analysis *a, const vibd_analysis *b)
            a->overlap == b->overlap && a->scaling == b->scaling &&
            a->average.mode == b->average.mode && a->average.k == b->average.k &&
            a->detrend == b->detrend && a->peaks == b->peaks && a->fftw_check == b->fftw_check &&
-           a->history == b->history;
+           a->history == b->history && a->diagnostics == b->diagnostics &&
+           diag_same(&a->diag, &b->diag) && !strcmp(a->sensor, b->sensor) &&
+           a->damping == b->damping && damping_same(&a->damping_cfg, &b->damping_cfg);
 }
 
 static bool mapping_same(const vib_can_mapping *a, const vib_can_mapping *b)
@@ -842,5 +1062,7 @@ int vibd_analysis_to_analyzer(const vibd_analysis *a, double fs, vib_analyzer_co
     out->peaks = a->peaks;
     out->peak_floor_rel = 0.0;   /* as vibctl analyze: every local maximum may count */
     out->fftw_check = a->fftw_check;
+    out->diagnostics = a->diagnostics;
+    out->diag = a->diag;
     return VIB_OK;
 }

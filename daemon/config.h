@@ -18,6 +18,7 @@
 #include "analyzer.h"
 #include "average.h"
 #include "can_decode.h"
+#include "damping.h"
 #include "detrend.h"
 #include "error.h"
 #include "spectrum.h"
@@ -59,6 +60,15 @@ typedef struct {
     size_t peaks;
     unsigned fftw_check;
     unsigned history;
+    /* Signal-quality diagnostics (docs/diagnostics.md): on/off, the rules'
+     * thresholds and max_missing; in a channel also its declarations
+     * (expect_hz, sensor_bw_hz, aa_filter_hz: 0 / none in [analysis]). */
+    bool diagnostics;
+    vib_diag_config diag;
+    char sensor[VIB_DIAG_SENSOR_MAX + 1];   /* channel only: "" = not declared (rule 4) */
+    /* Damping by logarithmic decrement (docs/damping.md). */
+    bool damping;
+    vib_damping_config damping_cfg;
 } vibd_analysis;
 
 typedef enum {
@@ -107,8 +117,23 @@ typedef struct {
 enum {
     VIBD_AN_N = 1u << 0, VIBD_AN_WINDOW = 1u << 1, VIBD_AN_OVERLAP = 1u << 2,
     VIBD_AN_SCALING = 1u << 3, VIBD_AN_AVERAGE = 1u << 4, VIBD_AN_DETREND = 1u << 5,
-    VIBD_AN_PEAKS = 1u << 6, VIBD_AN_FFTW_CHECK = 1u << 7, VIBD_AN_HISTORY = 1u << 8
+    VIBD_AN_PEAKS = 1u << 6, VIBD_AN_FFTW_CHECK = 1u << 7, VIBD_AN_HISTORY = 1u << 8,
+    VIBD_AN_DIAGNOSTICS = 1u << 9, VIBD_AN_ALIAS_EDGE = 1u << 10,
+    VIBD_AN_ALIAS_EDGE_RATIO = 1u << 11, VIBD_AN_ALIAS_PEAK_REL = 1u << 12,
+    VIBD_AN_LEAKAGE_POSSIBLE = 1u << 13, VIBD_AN_LEAKAGE_LIKELY = 1u << 14,
+    VIBD_AN_MAX_MISSING = 1u << 15, VIBD_AN_DAMPING = 1u << 16,
+    VIBD_AN_DECAY_TRIGGER = 1u << 17, VIBD_AN_DECAY_MAX_S = 1u << 18,
+    VIBD_AN_DAMPING_MODES = 1u << 19, VIBD_AN_DAMPING_FLOOR_DB = 1u << 20,
+    VIBD_AN_DAMPING_MIN_R2 = 1u << 21,
+    /* channel-only declarations */
+    VIBD_AN_EXPECT_HZ = 1u << 22, VIBD_AN_SENSOR_BW_HZ = 1u << 23,
+    VIBD_AN_AA_FILTER_HZ = 1u << 24, VIBD_AN_SENSOR = 1u << 25
 };
+
+/* Limits of the diagnostics and damping keys (docs/config.md). */
+#define VIBD_DECLARED_HZ_MAX 1e9          /* expect_hz, sensor_bw_hz, aa_filter_hz */
+#define VIBD_DECAY_MAX_S_MAX 60.0
+#define VIBD_DECAY_TRIGGER_MAX 1e6
 
 typedef struct {
     vibd_daemon_config daemon;

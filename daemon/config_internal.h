@@ -1,6 +1,8 @@
 /* Inside the config module: the raw document (sections and key = value
  * entries with their lines, as read by config_ini.c), the problem list, and
- * the scalar value parsers of config_value.c.  Not for other modules. */
+ * the scalar value parsers of config_value.c.  For the config module and the
+ * proxy's own config (proxy_config.c), which shares its problem list and value
+ * parsers; not for other modules. */
 #ifndef VIBD_CONFIG_INTERNAL_H
 #define VIBD_CONFIG_INTERNAL_H
 

@@ -10,6 +10,10 @@
 #include "clock.h"
 #include "zsock.h"
 
+/* A t0 later than the next sample's time by more than this many sample
+ * periods is a gap (jitter of a producer's clock stays below it). */
+#define VIBD_T0_GAP_SAMPLES 1.5
+
 typedef struct {
     void *sock;
     char endpoint[VIBD_TEXT_SIZE];
@@ -38,6 +42,53 @@ static void reject(vibd_ingest_handler *hd, vibd_source *s, const char *peer, co
     vibd_log_limited(&hd->limit, VIBD_LOG_WARNING, "%s", s->error);
 }
 
+/* The positions missing before this message, pushed as a gap: after a seq
+ * gap, from t0 when the message has it (round((t0 - expected) * fs), where
+ * expected is the time of the channel's next stream position), else
+ * estimated as messages lost x this message's frames; without a seq gap, a
+ * t0 more than VIBD_T0_GAP_SAMPLES later than expected is a gap too.  A t0
+ * that much earlier is counted (t0_backwards) and is no gap: the message's
+ * t0 re-anchors the time base either way. */
+static void gap_before(vibd_ingest_handler *hd, vibd_channel *ch, uint64_t lost, size_t frames,
+                       const vibd_sink *sink)
+{
+    const vib_ingest_header *h = &hd->h;
+    double expected;
+    if (!vibd_channel_next_time(ch, &expected))
+        return;   /* the first message of a stream: nothing to compare with */
+    double late = h->has_t0 ? (h->t0 - expected) * ch->fs : 0.0;   /* in samples */
+    uint64_t positions = 0;
+    const char *how = "";
+    if (lost && h->has_t0) {
+        positions = late > 0.5 ? (uint64_t)fmin(round(late), 1e18) : 0;
+        how = "from t0";
+    } else if (lost) {
+        double est = (double)lost * (double)frames;
+        positions = est < 1e18 ? (uint64_t)est : (uint64_t)1e18;
+        how = "estimated as messages lost x frames of this message";
+    } else if (h->has_t0 && late > VIBD_T0_GAP_SAMPLES) {
+        positions = (uint64_t)fmin(round(late), 1e18);
+        ch->c.t0_gaps++;
+        how = "from t0, without a seq gap";
+    } else if (h->has_t0 && late < -VIBD_T0_GAP_SAMPLES) {
+        ch->c.t0_backwards++;
+        vibd_channel_error(ch, "channel %s: t0 %.6f is %.6g s earlier than the stream's next "
+                           "sample (%.6f): counted, the time base follows t0", ch->name, h->t0,
+                           -late / ch->fs, expected);
+        vibd_log_limited(&hd->limit, VIBD_LOG_WARNING, "%s", ch->last_error);
+        return;
+    }
+    if (!positions)
+        return;
+    vibd_channel_push_gap(ch, positions, sink->pub);
+    vibd_channel_error(ch, "channel %s: %llu missing positions before the message from %s%s "
+                       "(seq %lld), %s: the blocks over them are fitted by least squares (or "
+                       "skipped beyond max_missing)", ch->name, (unsigned long long)positions,
+                       hd->owned ? "source " : "", hd->who, h->has_seq ? (long long)h->seq : -1LL,
+                       how);
+    vibd_log_limited(&hd->limit, VIBD_LOG_INFO, "%s", ch->last_error);
+}
+
 /* One channel's samples out of the message, chunk by chunk. */
 static void feed(vibd_ingest_handler *hd, vibd_channel *ch, size_t ci, const void *payload,
                  size_t len, size_t frames, double now, const vibd_sink *sink)
@@ -45,23 +96,26 @@ static void feed(vibd_ingest_handler *hd, vibd_channel *ch, size_t ci, const voi
     const vib_ingest_header *h = &hd->h;
     vib_error err;
     ch->c.messages++;
+    uint64_t lost = 0;
     if (h->has_seq) {
-        uint64_t missing = 0;
-        vib_seq_verdict v = vib_seq_track(&ch->seq_track, h->seq, &missing, &err);
+        vib_seq_verdict v = vib_seq_track(&ch->seq_track, h->seq, &lost, &err);
         if (v == VIB_SEQ_GAP) {
             ch->c.seq_gaps++;
-            ch->c.messages_lost += missing;
+            ch->c.messages_lost += lost;
             vibd_channel_error(ch, "channel %s: %s", ch->name, err.msg);
         } else if (v == VIB_SEQ_BACKWARDS) {
             ch->c.seq_backwards++;
             vibd_channel_error(ch, "channel %s: %s", ch->name, err.msg);
         }
+        if (v != VIB_SEQ_GAP)
+            lost = 0;
     }
     if (vibd_channel_set_stream(ch, h->fs, hd->unit[ci], &err)) {
         vibd_channel_drop_no_analyzer(ch, frames);
         vibd_log_limited(&hd->limit, VIBD_LOG_WARNING, "%s", ch->last_error);
         return;
     }
+    gap_before(hd, ch, lost, frames, sink);
     if (h->has_t0)
         vibd_channel_set_time(ch, h->t0);
     else if (!ch->have_origin)
@@ -86,7 +140,8 @@ static void feed(vibd_ingest_handler *hd, vibd_channel *ch, size_t ci, const voi
     if (nonfinite_total) {
         hd->nonfinite_samples += nonfinite_total;
         vibd_channel_error(ch, "channel %s: %zu NaN/Inf samples in a message from %s%s "
-                           "(seq %lld): the blocks holding them are skipped", ch->name,
+                           "(seq %lld): the blocks holding them are fitted over the samples "
+                           "present (or skipped beyond max_missing)", ch->name,
                            nonfinite_total, hd->owned ? "source " : "", hd->who,
                            h->has_seq ? (long long)h->seq : -1LL);
         vibd_log_limited(&hd->limit, VIBD_LOG_WARNING, "%s", ch->last_error);

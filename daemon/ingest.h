@@ -8,8 +8,16 @@
  *
  * Time: a message's t0 (if given) sets the time of its first sample, so
  * t_start/t_end follow the producer's clock; without t0 a channel's time
- * starts at the receive time of its first message and runs on by sample
- * count (fs). */
+ * starts at the receive time of its first message and runs on by stream
+ * position (fs).
+ *
+ * Gaps: positions missing before a message are pushed into the channel as a
+ * gap (vibd_channel_push_gap: fitted over, never zero-filled or stitched).
+ * After a seq gap they come from t0 when the message has it, round((t0 -
+ * expected) * fs) with expected the time of the channel's next position,
+ * else messages lost x this message's frames; without a seq gap a t0 more
+ * than 1.5 samples late is a gap too (t0_gaps), one that much early is
+ * counted (t0_backwards) and no gap.  docs/protocol.md. */
 #ifndef VIBD_INGEST_H
 #define VIBD_INGEST_H
 

@@ -22,6 +22,7 @@
 #include "daemon.h"
 #include "log.h"
 #include "notify.h"
+#include "proxy.h"
 #include "signals.h"
 
 #define EXIT_CONFIG 1
@@ -33,6 +34,8 @@
 static void usage(FILE *to)
 {
     fputs("usage: vibd -c FILE [--check]\n"
+          "       vibd --proxy -c FILE [--check]  several vibd as one service\n"
+          "                     (docs/deployment.md)\n"
           "  -c, --config FILE  the configuration (INI, see docs/config.md)\n"
           "      --check        validate FILE and exit: 0 if it is good, 1 with one line\n"
           "                     per problem (file:line: [section] key: why)\n"
@@ -124,6 +127,9 @@ static int run(vibd_daemon *d)
 
 int main(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)   /* vibd --proxy -c FILE: another program (proxy.h) */
+        if (!strcmp(argv[i], "--proxy"))
+            return vibd_proxy_main(argc, argv);
     const char *path = NULL;
     int check = 0;
     for (int i = 1; i < argc; i++) {

@@ -1,6 +1,7 @@
 #include "publisher.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -76,26 +77,46 @@ void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
         p->stats.spectra++;
 }
 
-void vibd_publisher_status(vibd_publisher *p, const json_t *status)
+/* topic, the JSON header, an empty payload.  counter: the stat to count a
+ * sent message in. */
+static void publish_json(vibd_publisher *p, const char *topic, const json_t *header,
+                         uint64_t *counter)
 {
     size_t len;
     vib_error err;
-    if (vib_json_dump_buf(status, p->header, sizeof p->header, &len, &err)) {
+    if (vib_json_dump_buf(header, p->header, sizeof p->header, &len, &err)) {
         /* Too large for the buffer (hundreds of channels): dump into the heap,
-         * once a second is no hot path. */
-        char *big = vib_json_dump_alloc(status, &len, &err);
+         * once a second or once an event is no hot path. */
+        char *big = vib_json_dump_alloc(header, &len, &err);
         if (!big) {
             p->stats.encode_errors++;
-            vibd_log_limited(&p->limit, VIBD_LOG_ERROR, "publish: status: %s", err.msg);
+            vibd_log_limited(&p->limit, VIBD_LOG_ERROR, "publish: %s: %s", topic, err.msg);
             return;
         }
-        if (send3(p, "status", big, len, "", 0) == 0)
-            p->stats.status++;
+        if (send3(p, topic, big, len, "", 0) == 0)
+            (*counter)++;
         free(big);
         return;
     }
-    if (send3(p, "status", p->header, len, "", 0) == 0)
-        p->stats.status++;
+    if (send3(p, topic, p->header, len, "", 0) == 0)
+        (*counter)++;
+}
+
+void vibd_publisher_status(vibd_publisher *p, const json_t *status)
+{
+    publish_json(p, "status", status, &p->stats.status);
+}
+
+void vibd_publisher_event(vibd_publisher *p, const char *kind, const char *channel,
+                          const json_t *header)
+{
+    char topic[VIB_SPECTRUM_TOPIC_MAX + 16];
+    int wrote = snprintf(topic, sizeof topic, "%s/%s", kind, channel);
+    if (wrote < 0 || (size_t)wrote >= sizeof topic) {
+        p->stats.encode_errors++;
+        return;
+    }
+    publish_json(p, topic, header, &p->stats.events);
 }
 
 void vibd_publisher_stats_get(const vibd_publisher *p, vibd_publisher_stats *out)

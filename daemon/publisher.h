@@ -2,7 +2,8 @@
  * payload; the daemon's status as "status", JSON, empty payload (every PUB
  * message has three frames).  Sending never blocks: a subscriber that does
  * not read loses messages at its high-water mark (libzmq's PUB), nobody else
- * does.  The header is encoded into a buffer preallocated here, so
+ * does.  Alerts and damping events go out as "alert/<channel>" and
+ * "damping/<channel>", JSON header and empty payload.  The header is encoded into a buffer preallocated here, so
  * publishing a spectrum allocates nothing of ours. */
 #ifndef VIBD_PUBLISHER_H
 #define VIBD_PUBLISHER_H
@@ -25,9 +26,13 @@ void vibd_publisher_destroy(vibd_publisher *p);
 void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
                              const void *payload, size_t len);
 void vibd_publisher_status(vibd_publisher *p, const json_t *status);
+/* "<kind>/<channel>" (kind "alert" or "damping"), the JSON header, an empty
+ * payload. */
+void vibd_publisher_event(vibd_publisher *p, const char *kind, const char *channel,
+                          const json_t *header);
 
 typedef struct {
-    uint64_t spectra, status, send_errors, encode_errors;
+    uint64_t spectra, status, events, send_errors, encode_errors;
 } vibd_publisher_stats;
 
 void vibd_publisher_stats_get(const vibd_publisher *p, vibd_publisher_stats *out);

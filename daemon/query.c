@@ -12,6 +12,7 @@
 
 #include "channel.h"
 #include "daemon.h"
+#include "damping_track.h"
 #include "log.h"
 #include "msg_json.h"
 #include "query_msg.h"
@@ -271,6 +272,27 @@ static void serve_replay(reply *r, vibd_daemon *d, const vib_query *req)
                           "file_channels", (int)nch), false);
 }
 
+/* {"ok":true,"channel","damping","events","latest","stats"[,"signal"]}: the
+ * channel's track, or, for a channel without one, the same members empty
+ * with "damping" saying why: "off" (damping = false) or "waiting" (its rate
+ * is not known yet, so no detector runs). */
+static void serve_damping(reply *r, const vibd_channel *ch, bool signal)
+{
+    const vibd_damping_track *t = vibd_channel_damping(ch);
+    if (t) {
+        reply_ok(r, vibd_damping_track_json(t, signal), false);
+        return;
+    }
+    json_t *f = json_pack("{s:s,s:s,s:[],s:n,s:o}", "channel", ch->name, "damping",
+                          ch->analysis.damping ? "waiting" : "off", "events", "latest", "stats",
+                          vibd_damping_track_stats_json(NULL));
+    if (f && signal && json_object_set_new(f, "signal", json_null())) {
+        json_decref(f);
+        f = NULL;
+    }
+    reply_ok(r, f, false);
+}
+
 static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
 {
     vibd_query *q = r->q;
@@ -311,6 +333,10 @@ static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
         return;
     case VIB_QUERY_REPLAY:
         serve_replay(r, d, req);
+        return;
+    case VIB_QUERY_DAMPING:
+        if ((ch = channel_or_error(r, d)))
+            serve_damping(r, ch, req->signal);
         return;
     case VIB_QUERY_CMD_COUNT:
         break;

@@ -6,15 +6,23 @@
  * source in state retrying with the error in status; it tries again with a
  * back-off doubling from VIBD_CAN_RETRY_MIN_S to VIBD_CAN_RETRY_MAX_S, and the
  * rest of the daemon runs on.  After a reopen the frame counters start
- * afresh (a gap across the outage would be meaningless). */
+ * afresh (a gap across the outage would be meaningless), and so does the
+ * analysis of every channel that had received samples: the sensor ran on
+ * while nothing was received, so the samples after the outage do not follow
+ * those before it.  Each such channel restarts (vibd_channel_reconfigure with
+ * its own settings: the partial block is dropped and counted as "restart",
+ * the time base is taken again from the first frame after the reopen)
+ * instead of stitching the two into one block. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include "can_route.h"
 #include "can_socket.h"
+#include "channels.h"
 #include "clock.h"
 #include "log.h"
 #include "source_kinds.h"
@@ -30,6 +38,7 @@ typedef struct {
     double next_try;          /* monotonic s */
     double backoff;           /* s */
     uint64_t opens, failures;
+    int rcvbuf;               /* the open socket's receive queue (bytes, as the kernel says) */
     vibd_can_reader rd;
     vibd_can_router *router;
     vib_can_mapping maps[VIBD_MAX_CHANNELS];
@@ -65,12 +74,16 @@ static double can_timer(vibd_source *s, double now, const vibd_sink *sink)
         return c->next_try;
     }
     c->opens++;
+    socklen_t len = sizeof c->rcvbuf;
+    if (getsockopt(c->fd, SOL_SOCKET, SO_RCVBUF, &c->rcvbuf, &len) < 0)
+        c->rcvbuf = -1;
     c->backoff = VIBD_CAN_RETRY_MIN_S;
     c->rd.ovfl_seen = 0;
     vibd_can_router_reset(c->router);
     s->state = VIBD_SRC_RUNNING;
-    vibd_log(VIBD_LOG_INFO, "[source %s]: reading CAN interface %s%s, %zu channel mappings",
-             s->name, c->interface, c->fd_frames ? " (CAN FD)" : "", n);
+    vibd_log(VIBD_LOG_INFO, "[source %s]: reading CAN interface %s%s, %zu channel mappings, "
+             "receive queue %d bytes", s->name, c->interface, c->fd_frames ? " (CAN FD)" : "", n,
+             c->rcvbuf);
     return -1;
 }
 
@@ -81,6 +94,29 @@ static size_t can_poll(vibd_source *s, zmq_pollitem_t *items, size_t max)
         return 0;
     items[0] = (zmq_pollitem_t){.socket = NULL, .fd = c->fd, .events = ZMQ_POLLIN};
     return 1;
+}
+
+/* The interface was lost: restart the channels of source s that have a time
+ * base (that received samples), see the top of the file. */
+static void restart_channels(vibd_source *s, const vibd_sink *sink, const char *why)
+{
+    const vibd_config *cfg = sink->cfg;
+    const vibd_source_config *sc = vibd_config_source(cfg, s->name);
+    if (!sc)
+        return;
+    size_t idx = (size_t)(sc - cfg->sources);
+    for (size_t k = 0; k < cfg->nchannels; k++) {
+        const vibd_channel_config *cc = &cfg->channels[k];
+        if (cc->source != idx || !cc->has_can)
+            continue;
+        vibd_channel *ch = vibd_channels_find(sink->channels, cc->name);
+        if (!ch || !ch->have_origin)
+            continue;
+        vibd_analysis a = ch->analysis;
+        vib_error err;
+        if (vibd_channel_reconfigure(ch, &a, why, &err))
+            vibd_channel_error(ch, "channel %s: %s", ch->name, err.msg);
+    }
 }
 
 static void can_ready(vibd_source *s, const zmq_pollitem_t *item, const vibd_sink *sink)
@@ -96,6 +132,10 @@ static void can_ready(vibd_source *s, const zmq_pollitem_t *item, const vibd_sin
                       strerror(e), e == ENETDOWN ? " (the interface went down)" : "");
     close(c->fd);
     c->fd = -1;
+    char why[320];
+    snprintf(why, sizeof why, "[source %s] interface %s lost (%s): the analysis starts again "
+             "at the first frame after the reopen", s->name, c->interface, strerror(e));
+    restart_channels(s, sink, why);
     c->backoff = VIBD_CAN_RETRY_MIN_S;
     retry_later(s, vibd_clock_mono());
 }
@@ -110,7 +150,9 @@ static int can_status(const vibd_source *s, json_t *o)
               json_object_set_new(o, "records", json_integer((json_int_t)c->rd.records)) |
               json_object_set_new(o, "bad_records", json_integer((json_int_t)c->rd.bad_records)) |
               json_object_set_new(o, "kernel_drops",
-                                  json_integer((json_int_t)c->rd.kernel_drops));
+                                  json_integer((json_int_t)c->rd.kernel_drops)) |
+              json_object_set_new(o, "rcvbuf_bytes", c->fd >= 0 && c->rcvbuf >= 0
+                                                         ? json_integer(c->rcvbuf) : json_null());
     if (c->fd < 0)
         bad |= json_object_set_new(o, "retry_in_s",
                                    json_real(c->next_try > vibd_clock_mono()

@@ -57,6 +57,7 @@ json_t *vibd_daemon_status_json(const vibd_daemon *d)
            json_object_set_new(q, "last_error", text_or_null(vibd_query_last_error(d->query)));
     bad |= json_object_set_new(pub, "spectra", json_integer((json_int_t)ps.spectra)) |
            json_object_set_new(pub, "status", json_integer((json_int_t)ps.status)) |
+           json_object_set_new(pub, "events", json_integer((json_int_t)ps.events)) |
            json_object_set_new(pub, "send_errors", json_integer((json_int_t)ps.send_errors)) |
            json_object_set_new(pub, "encode_errors", json_integer((json_int_t)ps.encode_errors));
     for (size_t i = 0; i < d->nsources; i++)

@@ -3,9 +3,13 @@
  *
  * Samples are pushed in chunks of any size (with a stride, so interleaved
  * multi-channel buffers need no copy).  Each completed average is handed to a
- * callback.  Blocks holding a NaN or an infinity are skipped and counted,
- * never used.  Everything is allocated at create time: pushing allocates
- * nothing.
+ * callback.  Missing samples (NaN or infinite samples, and gaps the source
+ * reports with vib_analyzer_push_gap) are never zero-filled nor stitched
+ * over: a block missing at most diag.max_missing of its samples is
+ * transformed by the least-squares DFT over the samples present
+ * (vib_spectrum_block_gapped); a block missing more is skipped and counted.
+ * With diagnostics on, every result carries its vib_diagnostics.
+ * Everything is allocated at create time: pushing allocates nothing.
  */
 #ifndef VIB_ANALYZER_H
 #define VIB_ANALYZER_H
@@ -15,6 +19,7 @@
 #include <stdint.h>
 
 #include "average.h"
+#include "diagnostics.h"
 #include "error.h"
 #include "peaks.h"
 #include "spectrum.h"
@@ -28,12 +33,22 @@ typedef struct {
     size_t peaks;                  /* how many peaks to report, <= VIB_MAX_PEAKS */
     double peak_floor_rel;         /* peaks below this fraction of the largest value are ignored */
     unsigned fftw_check;           /* verify one transform in K against FFTW; 0 = off */
+    bool diagnostics;              /* evaluate vib_diagnostics for every result */
+    vib_diag_config diag;          /* declarations, thresholds and max_missing (used even
+                                      with diagnostics off: 0 skips every gapped block) */
 } vib_analyzer_config;
 
 typedef struct {
-    uint64_t samples_in;           /* all samples pushed */
-    uint64_t blocks;               /* blocks transformed */
-    uint64_t blocks_skipped_nonfinite;
+    uint64_t samples_in;           /* all samples pushed (gap positions are not samples) */
+    uint64_t samples_analysed;     /* of those, the ones that reached a block (transformed
+                                      or skipped) */
+    uint64_t samples_pending;      /* of those, the ones still waiting for their first block:
+                                      samples_in = samples_analysed + samples_pending */
+    uint64_t gap_samples;          /* missing positions reported by vib_analyzer_push_gap */
+    uint64_t blocks;               /* blocks transformed (full or gapped) */
+    uint64_t blocks_gapped;        /* of those, fitted by least squares over a gap */
+    uint64_t blocks_skipped;       /* missing more than diag.max_missing (or everything):
+                                      not used */
     uint64_t nonfinite_samples;    /* NaN/Inf samples seen (each counted once) */
     uint64_t spectra;              /* results handed to the callback */
     uint64_t dft_checked;          /* transforms verified against FFTW */
@@ -50,6 +65,7 @@ typedef struct {
     size_t npeaks;
     uint64_t first_sample;         /* index of the first sample of the first block averaged */
     uint64_t end_sample;           /* one past the last sample of the last block averaged */
+    const vib_diagnostics *diag;   /* NULL unless cfg.diagnostics */
 } vib_analyzer_result;
 
 /* Called with each completed result; the pointers are valid during the call. */
@@ -67,6 +83,18 @@ size_t vib_analyzer_hop(const vib_analyzer *an);   /* n - round(overlap * n), >=
 /* Pushes count samples x[0], x[stride], ... x[(count-1)*stride]. */
 void vib_analyzer_push(vib_analyzer *an, const double *x, size_t count, size_t stride,
                        vib_result_fn cb, void *ctx);
+
+/* count missing sample positions at the current stream position (a CAN
+ * counter gap, an ingest seq/t0 gap): the stream index moves on by count
+ * without samples.  Costs O(n) whatever count is (blocks left without any
+ * present sample are counted as skipped in one step; only the at most
+ * ceil(n / hop) blocks that still hold present samples are looked at).
+ * first_sample/end_sample of later results count these positions (they are
+ * stream positions).  docs/gaps.md. */
+void vib_analyzer_push_gap(vib_analyzer *an, uint64_t count, vib_result_fn cb, void *ctx);
+
+/* The stream position of the next sample: samples_in + gap_samples. */
+uint64_t vib_analyzer_position(const vib_analyzer *an);
 
 /* Hands over the average in progress, if it holds blocks not yet reported
  * (offline: the end of a file).  Returns true if cb was called. */

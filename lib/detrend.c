@@ -65,3 +65,46 @@ void vib_detrend_apply(vib_detrend d, double *x, size_t n)
     for (size_t i = 0; i < n; i++)
         x[i] -= m + slope * ((double)i - c);
 }
+
+size_t vib_detrend_apply_masked(vib_detrend d, double *x, const unsigned char *present, size_t n)
+{
+    size_t count = 0;
+    double s = 0, si = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (present[i]) {
+            count++;
+            s += x[i];
+            si += (double)i;  /* exact: sums of indices below 2^53 */
+        }
+    }
+    if (d == VIB_DETREND_NONE || count == 0)
+        return count;
+    double m = s / (double)count;
+    double m2 = 0;
+    for (size_t i = 0; i < n; i++)
+        if (present[i])
+            m2 += x[i] - m;
+    m += m2 / (double)count;
+    if (d == VIB_DETREND_MEAN) {
+        for (size_t i = 0; i < n; i++)
+            if (present[i])
+                x[i] -= m;
+        return count;
+    }
+    /* Centred on the mean index of the present samples, which keeps the
+     * normal equations diagonal as in vib_detrend_apply (where it is (n-1)/2). */
+    double c = si / (double)count;
+    double stx = 0, stt = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (present[i]) {
+            double t = (double)i - c;
+            stx += t * (x[i] - m);
+            stt += t * t;
+        }
+    }
+    double slope = stt > 0 ? stx / stt : 0;
+    for (size_t i = 0; i < n; i++)
+        if (present[i])
+            x[i] -= m + slope * ((double)i - c);
+    return count;
+}

@@ -7,12 +7,13 @@
 
 #include "msg_json.h"
 
-enum { A_CHANNEL = 1, A_COUNT = 2, A_PATH = 4, A_PACE = 8, A_CHANNELS = 16 };
-static const char *const arg_names[] = {"channel", "count", "path", "pace", "channels"};
+enum { A_CHANNEL = 1, A_COUNT = 2, A_PATH = 4, A_PACE = 8, A_CHANNELS = 16, A_SIGNAL = 32 };
+static const char *const arg_names[] = {"channel", "count", "path", "pace", "channels",
+                                        "signal"};
 #define NARGS (sizeof arg_names / sizeof arg_names[0])
 
 /* One row per command: its name and the arguments it takes.  A new command
- * (damping {channel}) is a row here and a value in vib_query_cmd. */
+ * is a row here and a value in vib_query_cmd. */
 static const struct {
     const char *name;
     unsigned args;
@@ -23,6 +24,7 @@ static const struct {
     [VIB_QUERY_HISTORY] = {"history", A_CHANNEL | A_COUNT},
     [VIB_QUERY_REPLAY] = {"replay", A_PATH | A_PACE | A_CHANNELS},
     [VIB_QUERY_RESET] = {"reset", A_CHANNEL},
+    [VIB_QUERY_DAMPING] = {"damping", A_CHANNEL | A_SIGNAL},
 };
 
 const char *vib_query_cmd_name(vib_query_cmd cmd)
@@ -207,10 +209,16 @@ static int parse_request(json_t *o, vib_query *q, vib_error *err)
         if (strcmp(json_string_value(c), commands[i].name) == 0)
             cmd = i;
     if (cmd < 0) {
-        char qc[40];
+        char qc[40], names[128];
         vib_text_quote(json_string_value(c), json_string_length(c), qc, sizeof qc);
-        return vib_fail(err, VIB_EINVAL, "unknown command '%s' (expected list, status, "
-                                         "spectrum, history, replay or reset)", qc);
+        /* "list, status, ..., reset or damping", from the table. */
+        size_t at = 0;
+        names[0] = '\0';
+        for (int i = 0; i < VIB_QUERY_CMD_COUNT && at < sizeof names; i++)
+            at += (size_t)snprintf(names + at, sizeof names - at, "%s%s",
+                                   i == 0 ? "" : i + 1 < VIB_QUERY_CMD_COUNT ? ", " : " or ",
+                                   commands[i].name);
+        return vib_fail(err, VIB_EINVAL, "unknown command '%s' (expected %s)", qc, names);
     }
     q->cmd = (vib_query_cmd)cmd;
     const char *name = commands[cmd].name;
@@ -248,6 +256,11 @@ static int parse_request(json_t *o, vib_query *q, vib_error *err)
         rc = parse_pace(v, q, err);
     if (!rc && (takes & A_CHANNELS) && (v = json_object_get(o, "channels")))
         rc = parse_map(v, q, err);
+    if (!rc && (takes & A_SIGNAL) && (v = json_object_get(o, "signal"))) {
+        if (!json_is_boolean(v))
+            return wrong_type(err, name, "signal", "true or false", v);
+        q->signal = json_is_true(v);
+    }
     return rc;
 }
 

@@ -3,6 +3,7 @@
  *   {"cmd":"list"}  {"cmd":"status"}  {"cmd":"spectrum","channel":"x"}
  *   {"cmd":"history","channel":"x","count":10}  {"cmd":"reset","channel":"x"}
  *   {"cmd":"replay","path":"run3.wav","pace":"max","channels":{"0":"accel_x"}}
+ *   {"cmd":"damping","channel":"x"}  {"cmd":"damping","channel":"x","signal":true}
  *
  * Strict: a missing or wrong-typed argument, an unknown command and an
  * argument the command does not take are all errors, with a message meant
@@ -14,6 +15,7 @@
 #ifndef VIB_QUERY_MSG_H
 #define VIB_QUERY_MSG_H
 
+#include <stdbool.h>
 #include <stddef.h>
 
 #include <jansson.h>
@@ -36,6 +38,7 @@ typedef enum {
     VIB_QUERY_HISTORY,
     VIB_QUERY_REPLAY,
     VIB_QUERY_RESET,
+    VIB_QUERY_DAMPING,
     VIB_QUERY_CMD_COUNT
 } vib_query_cmd;
 
@@ -55,12 +58,13 @@ typedef struct {
 
 typedef struct {
     vib_query_cmd cmd;
-    char channel[VIB_CHANNEL_NAME_MAX + 1];   /* spectrum, history, reset */
+    char channel[VIB_CHANNEL_NAME_MAX + 1];   /* spectrum, history, reset, damping */
     unsigned count;                           /* history: 1..VIB_QUERY_HISTORY_MAX, default 10 */
     char path[VIB_QUERY_PATH_MAX + 1];        /* replay: relative to the recordings directory */
     vib_replay_pace pace;                     /* replay: default realtime */
     size_t nmap;                              /* replay: 0 = channels not given */
     vib_replay_map map[VIB_QUERY_MAP_MAX];    /* in the request's order */
+    bool signal;                              /* damping: add the latest event's samples */
 } vib_query;
 
 /* Parses one request frame buf[0..len-1] (any bytes). */

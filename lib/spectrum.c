@@ -9,13 +9,23 @@
  *   power       = rms^2  (= welch 'spectrum': |X|^2/S1^2, doubled inside)
  *   psd         = rms^2 S1^2 / (fs S2)  (= welch 'density': |X|^2/(fs S2), doubled)
  * so the power domain is c^2 times a constant that only depends on whether
- * the line is inside or at an edge. */
+ * the line is inside or at an edge.
+ *
+ * A gapped block (vib_spectrum_block_gapped, docs/gaps.md) fits each line by
+ * weighted least squares over the present samples and maps the fit back to
+ * the c of a block whose missing samples hold that fit, c = a + D M^-1 a; it
+ * then takes the same power-domain path. */
 #include "spectrum.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* The gapped fit's floor on a line's smallest normal-matrix eigenvalue, as a
+ * fraction of sum(w) (docs/gaps.md). */
+#define GAP_EIG_FLOOR 1e-2
 
 static const char *scaling_names[] = {"amplitude", "rms", "power", "psd", "asd"};
 
@@ -81,6 +91,11 @@ struct vib_spectrum {
     double *work;      /* n: detrended, windowed block */
     double *a, *b;     /* lines each */
     double scale_inside, scale_edge;  /* c_k^2 -> power domain */
+    /* The gapped block (see vib_spectrum_block_gapped). */
+    double *full_re, *full_im;  /* lines each: the transform of the window, F = r2c(w) */
+    double *wm;                 /* n: window times mask */
+    double *u_re, *u_im;        /* lines each: U = r2c(w m) */
+    unsigned char *mask;        /* n: 1 where the sample is present */
 };
 
 void vib_spectrum_destroy(vib_spectrum *sp)
@@ -92,6 +107,12 @@ void vib_spectrum_destroy(vib_spectrum *sp)
     free(sp->work);
     free(sp->a);
     free(sp->b);
+    free(sp->full_re);
+    free(sp->full_im);
+    free(sp->wm);
+    free(sp->u_re);
+    free(sp->u_im);
+    free(sp->mask);
     free(sp);
 }
 
@@ -132,7 +153,14 @@ vib_spectrum *vib_spectrum_create(const vib_spectrum_config *cfg, vib_error *err
     sp->work = malloc(n * sizeof *sp->work);
     sp->a = malloc(sp->lines * sizeof *sp->a);
     sp->b = malloc(sp->lines * sizeof *sp->b);
-    if (!sp->window || !sp->work || !sp->a || !sp->b) {
+    sp->full_re = malloc(sp->lines * sizeof *sp->full_re);
+    sp->full_im = malloc(sp->lines * sizeof *sp->full_im);
+    sp->wm = malloc(n * sizeof *sp->wm);
+    sp->u_re = malloc(sp->lines * sizeof *sp->u_re);
+    sp->u_im = malloc(sp->lines * sizeof *sp->u_im);
+    sp->mask = malloc(n);
+    if (!sp->window || !sp->work || !sp->a || !sp->b || !sp->full_re || !sp->full_im ||
+        !sp->wm || !sp->u_re || !sp->u_im || !sp->mask) {
         vib_fail(err, VIB_ENOMEM, "out of memory for a spectrum of %zu samples", n);
         vib_spectrum_destroy(sp);
         return NULL;
@@ -150,6 +178,8 @@ vib_spectrum *vib_spectrum_create(const vib_spectrum_config *cfg, vib_error *err
         vib_spectrum_destroy(sp);
         return NULL;
     }
+    /* The full window's normal matrices, for mapping gapped fits back. */
+    vib_dft_r2c(sp->plan, sp->window, sp->full_re, sp->full_im);
     double amp2 = ((double)n / s1) * ((double)n / s1);
     switch (cfg->scaling) {
     case VIB_SCALING_AMPLITUDE:
@@ -186,6 +216,96 @@ void vib_spectrum_block(vib_spectrum *sp, const double *x, double *power)
         bool edge = k == 0 || 2 * k == n;
         double c2 = sp->a[k] * sp->a[k] + sp->b[k] * sp->b[k];
         power[k] = c2 * (edge ? sp->scale_edge : sp->scale_inside);
+    }
+}
+
+/* Re X_j and -Im X_j at j = 2k (mod n) of a real signal's transform, of
+ * which only bins 0..n/2 are kept: X_{n-j} = conj(X_j) gives the rest.  For
+ * the window-times-mask u these are sum u cos(2 t_k i) and sum u sin(2 t_k i),
+ * t_k = 2 pi k / n. */
+static void bin_2k(const double *re, const double *im, size_t n, size_t k, double *c, double *s)
+{
+    size_t j = (2 * k) % n;
+    if (j <= n / 2) {
+        *c = re[j];
+        *s = -im[j];
+    } else {
+        *c = re[n - j];
+        *s = im[n - j];
+    }
+}
+
+void vib_spectrum_block_gapped(vib_spectrum *sp, const double *x, double *power,
+                               vib_gap_info *info)
+{
+    size_t n = sp->cfg.n;
+    const double *w = sp->window;
+    size_t missing = 0;
+    double lost2 = 0;
+    for (size_t i = 0; i < n; i++) {
+        bool here = isfinite(x[i]);
+        sp->mask[i] = here;
+        sp->work[i] = here ? x[i] : 0.0;
+        sp->wm[i] = here ? w[i] : 0.0;
+        if (!here) {
+            missing++;
+            lost2 += w[i] * w[i];
+        }
+    }
+    if (info) {
+        info->missing = missing;
+        info->energy_lost = lost2 / sp->props.s2;
+    }
+    /* The trend of the present samples only; the missing ones stay 0, so the
+     * transform below is that of w m (x - trend). */
+    vib_detrend_apply_masked(sp->cfg.detrend, sp->work, sp->mask, n);
+    for (size_t i = 0; i < n; i++)
+        sp->work[i] *= w[i];
+    /* Right-hand sides in the least-squares convention: a = (2/n) r_cos,
+     * b = (2/n) r_sin (1/n at DC and Nyquist). */
+    vib_dft_ls(sp->plan, sp->work, sp->a, sp->b);
+    /* The normal matrices: U = r2c(w m) at bins 0 and 2k. */
+    vib_dft_r2c(sp->plan, sp->wm, sp->u_re, sp->u_im);
+
+    /* With M the gapped normal matrix, M_f the full window's and D = M_f - M
+     * (the missing samples' share), the fitted coefficients theta = M^-1 r
+     * map back to c = (2/n) M_f theta = a + D M^-1 a: a when nothing is
+     * missing (D = 0 exactly), and otherwise the ordinary windowed
+     * coefficient of a block whose missing samples hold the line's fitted
+     * sinusoid.  M's smallest eigenvalue is floored at GAP_EIG_FLOOR sum(w)
+     * (Tikhonov: added to the diagonal), which bounds the gain on lines the
+     * present samples barely determine. */
+    double f0 = sp->full_re[0], u0 = sp->u_re[0], d0 = f0 - u0;
+    double eig_floor = GAP_EIG_FLOOR * f0;
+    for (size_t k = 0; k < sp->lines; k++) {
+        double a = sp->a[k], b = sp->b[k], ca, cb;
+        bool edge = k == 0 || 2 * k == n;
+        if (edge) {
+            /* 1x1: sum w m cos^2 = sum w m at DC and at Nyquist alike. */
+            double m = u0 < eig_floor ? eig_floor : u0;
+            ca = a + d0 * (a / m);
+            cb = 0;
+        } else {
+            double p, q, pf, qf;
+            bin_2k(sp->u_re, sp->u_im, n, k, &p, &q);
+            bin_2k(sp->full_re, sp->full_im, n, k, &pf, &qf);
+            /* sum w m cos^2 = (U0 + P)/2, sin^2 = (U0 - P)/2, cos sin = Q/2;
+             * eigenvalues (U0 +- |U_2k|)/2. */
+            double m11 = 0.5 * (u0 + p), m22 = 0.5 * (u0 - p), m12 = 0.5 * q;
+            double dp = pf - p;
+            double d11 = 0.5 * (d0 + dp), d22 = 0.5 * (d0 - dp), d12 = 0.5 * (qf - q);
+            double lmin = 0.5 * (u0 - sqrt(p * p + q * q));  /* |U_2k| <= sum|w| <= n */
+            if (!(lmin >= eig_floor)) {
+                double add = eig_floor - (isfinite(lmin) ? lmin : 0.0);
+                m11 += add;
+                m22 += add;
+            }
+            double det = m11 * m22 - m12 * m12;
+            double t1 = (m22 * a - m12 * b) / det, t2 = (m11 * b - m12 * a) / det;
+            ca = a + (d11 * t1 + d12 * t2);
+            cb = b + (d12 * t1 + d22 * t2);
+        }
+        power[k] = (ca * ca + cb * cb) * (edge ? sp->scale_edge : sp->scale_inside);
     }
 }
 

@@ -58,6 +58,28 @@ const vib_window_props *vib_spectrum_window_props(const vib_spectrum *sp);
  * x is not modified. */
 void vib_spectrum_block(vib_spectrum *sp, const double *x, double *power);
 
+/* What a gapped block lost. */
+typedef struct {
+    size_t missing;          /* samples missing (NaN/Inf) of the block's n */
+    double energy_lost;      /* 1 - sum(w^2 over present) / sum(w^2) */
+} vib_gap_info;
+
+/* One block x[0..n-1] where NaN/Inf samples are missing -> power, by the
+ * least-squares DFT over the present samples only: at each line k, a_k cos +
+ * b_k sin is fitted by weighted least squares (the window as weights), whose
+ * 2x2 normal equations come from one transform of window*mask (at bin 2k)
+ * and one of window*mask*signal; the detrend is fitted over the present
+ * samples too.  The coefficients are then mapped back through the full
+ * window's normal matrix, so that with nothing missing the result is exactly
+ * vib_spectrum_block's.  A line whose normal matrix is nearly singular (a
+ * long gap, the lowest lines) is regularised: its smallest eigenvalue is
+ * floored at 1% of sum(w).  Two transforms; no allocation.  info may be NULL.
+ * Afterwards vib_spectrum_last gives w*mask*(x - trend) (0 where missing) and
+ * its transform, the right-hand sides.  docs/gaps.md gives the method and its
+ * limits. */
+void vib_spectrum_block_gapped(vib_spectrum *sp, const double *x, double *power,
+                               vib_gap_info *info);
+
 /* The last block's transform input (detrended, windowed; n values) and its
  * least-squares coefficients (lines values each), valid until the next block:
  * for the FFTW self-check and for diagnostics. */

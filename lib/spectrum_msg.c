@@ -51,6 +51,10 @@ int vib_spectrum_header_from_result(vib_spectrum_header *h, const vib_analyzer *
     vib_analyzer_stats_get(an, &st);
     h->dft_checked = st.dft_checked;
     h->dft_max_rel_err = st.dft_checked ? st.dft_max_rel_err : NAN;
+    if (res->diag) {
+        h->has_diag = true;
+        h->diag = *res->diag;
+    }
     return VIB_OK;
 }
 
@@ -117,6 +121,14 @@ static int build(const vib_spectrum_header *h, const json_t *diagnostics, json_t
     put(check, "checked", json_integer((json_int_t)checked), &ok);
     put(check, "max_rel_err", vib_json_number(h->dft_max_rel_err), &ok);
     put(diag, "dft_check", check, &ok);
+    if (ok && h->has_diag) {
+        int rc = vib_diagnostics_to_json(&h->diag, diag, err);
+        if (rc) {
+            json_decref(o);
+            json_decref(diag);
+            return rc;
+        }
+    }
     const char *key;
     json_t *value;
     if (diagnostics)

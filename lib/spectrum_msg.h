@@ -7,7 +7,9 @@
  * null and read back as NaN.  `diagnostics` always holds dft_check; further
  * diagnostics (aliasing, leakage, gaps, ...) are passed to the encoder as a
  * jansson object whose members are added, and handed back by the decoder as
- * the whole diagnostics object.  Every field is in docs/protocol.md.
+ * the whole diagnostics object.  The result's own diagnostics (res->diag:
+ * aliasing, leakage, gaps) travel in the header struct (has_diag, diag).
+ * Every field is in docs/protocol.md.
  */
 #ifndef VIB_SPECTRUM_MSG_H
 #define VIB_SPECTRUM_MSG_H
@@ -48,6 +50,10 @@ typedef struct {
     vib_peak peaks[VIB_MAX_PEAKS];     /* bin is not sent: decoded as freq_hz / df */
     uint64_t dft_checked;              /* transforms verified against FFTW so far */
     double dft_max_rel_err;            /* NaN when none was checked */
+    bool has_diag;                     /* diag holds the result's diagnostics (encoder side:
+                                          from res->diag; the decoder leaves it false and
+                                          hands the JSON object back instead) */
+    vib_diagnostics diag;
 } vib_spectrum_header;
 
 /* Fills h from a result of an (the pointers of res are copied out, so h
@@ -59,7 +65,9 @@ int vib_spectrum_header_from_result(vib_spectrum_header *h, const vib_analyzer *
                                     vib_error *err);
 
 /* Encodes h (and the members of diagnostics, a JSON object or NULL, except a
- * "dft_check" member, which h provides) as compact JSON into buf (no NUL).
+ * "dft_check" member, which h provides; with h->has_diag, h's "aliasing",
+ * "leakage" and "gaps" come first, vib_diagnostics_to_json, and a member of
+ * the same name in diagnostics replaces them) as compact JSON into buf (no NUL).
  * *len = the encoded length, also on VIB_ERANGE (buf NULL or too small). */
 int vib_spectrum_header_encode(const vib_spectrum_header *h, const json_t *diagnostics,
                                char *buf, size_t cap, size_t *len, vib_error *err);

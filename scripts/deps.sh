@@ -1,6 +1,7 @@
 #!/bin/sh
 # Installs the Debian 12 packages vibd needs, and only those that are missing.
-# Usage: scripts/deps.sh build|test|all
+# Usage: scripts/deps.sh build|test|vm|all
+# (test includes vm: the CAN tests boot Debian's kernel in qemu.)
 # Checks each need (pkg-config module, command or Python import) first, so a
 # machine that has everything runs no apt-get at all.
 set -eu
@@ -14,6 +15,10 @@ need_pc() {     # pkg-config module, Debian package
 need_cmd() {    # command, Debian package
     command -v "$1" >/dev/null 2>&1 || missing="$missing $2"
 }
+need_deb() {    # a Debian package that offers no command or module to probe
+    dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed' || \
+        missing="$missing $1"
+}
 need_py() {     # module for /usr/bin/python3, Debian package
     /usr/bin/python3 -c "import $1" >/dev/null 2>&1 || missing="$missing $2"
 }
@@ -26,6 +31,7 @@ need_pc sndfile libsndfile1-dev
 need_pc libzmq libzmq3-dev
 need_pc jansson libjansson-dev
 need_pc inih libinih-dev
+need_pc cairo libcairo2-dev
 if [ "$want" = test ] || [ "$want" = all ]; then
     need_pc cmocka libcmocka-dev
     need_cmd /usr/bin/python3 python3
@@ -34,6 +40,13 @@ if [ "$want" = test ] || [ "$want" = all ]; then
     need_py zmq python3-zmq
     need_py pytest python3-pytest
     need_cmd sox sox
+fi
+if [ "$want" = vm ] || [ "$want" = test ] || [ "$want" = all ]; then
+    need_cmd qemu-system-x86_64 qemu-system-x86
+    ls /boot/vmlinuz-*-amd64 >/dev/null 2>&1 || missing="$missing linux-image-amd64"
+    need_deb busybox-static
+    need_cmd canplayer can-utils
+    need_cmd ip iproute2
 fi
 
 # pkg-config itself may be missing, which makes every module look missing:

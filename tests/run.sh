@@ -1,9 +1,11 @@
 #!/bin/sh
-# Runs the unit tests (every build/tests/test_* binary, cmocka) and the
+# Runs the unit tests (every build/tests/test_* binary, cmocka), the
 # cross-checks and integration tests (tests/cross, tests/integration: pytest
-# under Debian's python3), then prints one
-# summary: "N passed, N failed".  Exit status 0 only if nothing failed.
-# Usage: tests/run.sh [unit|cross]   (default: both)
+# under Debian's python3) and the VM suite (tests/vm: the CAN scenarios on a
+# real kernel CAN stack in qemu, one count per scenario), then prints one
+# summary: "N passed, N failed[, N skipped]".  Exit status 0 only if nothing
+# failed.
+# Usage: tests/run.sh [unit|cross|vm]   (default: all three)
 set -u
 BUILD=${BUILD:-build}
 PYTHON=${PYTHON:-/usr/bin/python3}
@@ -13,13 +15,14 @@ failed=0
 skipped=0
 failed_names=""
 log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+rcfile=$(mktemp)
+trap 'rm -f "$log" "$rcfile"' EXIT
 
 count() {  # pattern file -> sum of the numbers captured
     sed -n "$1" "$2" | awk '{s += $1} END {print s + 0}'
 }
 
-if [ "$what" != cross ]; then
+if [ "$what" = all ] || [ "$what" = unit ]; then
     for t in "$BUILD"/tests/test_*; do
         [ -x "$t" ] || continue
         name=$(basename "$t")
@@ -38,7 +41,7 @@ if [ "$what" != cross ]; then
     done
 fi
 
-if [ "$what" != unit ]; then
+if [ "$what" = all ] || [ "$what" = cross ]; then
     echo "== cross-checks and integration tests (pytest)"
     dirs=""
     for d in tests/cross tests/integration; do
@@ -62,6 +65,25 @@ if [ "$what" != unit ]; then
     passed=$((passed + p))
     failed=$((failed + f))
     [ "$f" -eq 0 ] || failed_names="$failed_names cross-checks"
+fi
+
+if [ "$what" = all ] || [ "$what" = vm ]; then
+    # Progress shows as it happens (the VM runs for about half a minute).
+    echo "== VM tests: CAN on a real kernel CAN stack (vcan in qemu, tests/vm)"
+    { "$PYTHON" tests/vm/run_vm.py "$BUILD"; echo $? >"$rcfile"; } 2>&1 | tee "$log"
+    rc=$(cat "$rcfile")
+    last=$(grep -E '^vm: [0-9]+ passed, [0-9]+ failed, [0-9]+ skipped' "$log" | tail -n 1)
+    p=$(echo "$last" | grep -oE '[0-9]+ passed' | cut -d' ' -f1)
+    f=$(echo "$last" | grep -oE '[0-9]+ failed' | cut -d' ' -f1)
+    s=$(echo "$last" | grep -oE '[0-9]+ skipped' | cut -d' ' -f1)
+    p=${p:-0}; f=${f:-0}; s=${s:-0}
+    if [ "${rc:-1}" -ne 0 ] && [ "$f" -eq 0 ]; then
+        f=1   # the suite itself broke (no summary line)
+    fi
+    passed=$((passed + p))
+    failed=$((failed + f))
+    skipped=$((skipped + s))
+    [ "$f" -eq 0 ] || failed_names="$failed_names vm"
 fi
 
 echo

@@ -15,10 +15,14 @@ static json_t *peaks_json(const vibc_spectrum_report *r)
 static json_t *diagnostics_json(const vibc_spectrum_report *r)
 {
     const vib_analyzer_stats *s = &r->stats;
-    json_t *d = json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I}",
+    /* blocks_skipped_nonfinite keeps its name from before blocks were fitted
+     * over gaps: the blocks skipped for missing samples. */
+    json_t *d = json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I}",
                           "samples", (json_int_t)s->samples_in,
                           "blocks_analysed", (json_int_t)s->blocks,
-                          "blocks_skipped_nonfinite", (json_int_t)s->blocks_skipped_nonfinite,
+                          "blocks_skipped_nonfinite", (json_int_t)s->blocks_skipped,
+                          "blocks_skipped", (json_int_t)s->blocks_skipped,
+                          "blocks_gapped", (json_int_t)s->blocks_gapped,
                           "nonfinite_samples", (json_int_t)s->nonfinite_samples,
                           "hop", (json_int_t)r->hop,
                           "first_sample", (json_int_t)r->first_sample,
@@ -27,6 +31,10 @@ static json_t *diagnostics_json(const vibc_spectrum_report *r)
         json_object_set_new(d, "dft_check",
                             json_pack("{s:I, s:o}", "checked", (json_int_t)s->dft_checked,
                                       "max_rel_err", vibc_json_real(s->dft_max_rel_err)));
+    if (d && r->diag && vib_diagnostics_to_json(r->diag, d, NULL) != VIB_OK) {
+        json_decref(d);
+        return NULL;
+    }
     return d;
 }
 
@@ -81,6 +89,40 @@ void vibc_spectrum_csv(FILE *out, const vibc_spectrum_report *r, size_t count)
     }
 }
 
+static void reasons_table(FILE *out, const char *what, const vib_diag_verdict *v)
+{
+    if (v->risk == VIB_RISK_NONE)
+        return;
+    for (size_t i = 0; i < v->nreasons && i < VIB_DIAG_MAX_REASONS; i++)
+        fprintf(out, "  %-9s %s\n", what, v->reasons[i]);
+}
+
+/* "flags      aliasing none, leakage likely (score 0.19), gaps none" and the reasons. */
+static void diag_table(FILE *out, const vib_diagnostics *d)
+{
+    static const char *rule_names[] = {"expected", "edge", "hardware", "sensor"};
+    const vib_alias_diag *a = &d->aliasing;
+    fprintf(out, "flags      aliasing %s", vib_risk_name(a->v.risk));
+    const char *sep = " (";
+    for (unsigned b = 0; b < 4; b++)
+        if (a->rules & (1u << b)) {
+            fprintf(out, "%s%s", sep, rule_names[b]);
+            sep = ", ";
+        }
+    if (a->rules)
+        fputc(')', out);
+    fprintf(out, ", leakage %s", vib_risk_name(d->leakage.v.risk));
+    if (d->leakage.npeaks)
+        fprintf(out, " (score %.3g at %+.2f bin)", d->leakage.score, d->leakage.peak_offset_bins);
+    fprintf(out, ", gaps %s", vib_risk_name(d->gaps.v.risk));
+    if (d->gaps.missing > 0)
+        fprintf(out, " (%.3g%% missing)", 100 * d->gaps.missing);
+    fputc('\n', out);
+    reasons_table(out, "aliasing", &a->v);
+    reasons_table(out, "leakage", &d->leakage.v);
+    reasons_table(out, "gaps", &d->gaps.v);
+}
+
 void vibc_spectrum_table(FILE *out, const vibc_spectrum_report *r, bool all_lines)
 {
     const vib_analyzer_stats *s = &r->stats;
@@ -95,9 +137,12 @@ void vibc_spectrum_table(FILE *out, const vibc_spectrum_report *r, bool all_line
     fprintf(out, "overlap    %g (hop %zu)\n", r->overlap, r->hop);
     fprintf(out, "average    %s: %u block%s%s\n", r->average_spec, r->average_count,
             r->average_count == 1 ? "" : "s", r->average_done ? "" : " (partial)");
-    fprintf(out, "blocks     %llu analysed, %llu skipped (%llu non-finite samples)\n",
-            (unsigned long long)s->blocks, (unsigned long long)s->blocks_skipped_nonfinite,
-            (unsigned long long)s->nonfinite_samples);
+    fprintf(out, "blocks     %llu analysed (%llu fitted over gaps), %llu skipped (%llu "
+            "non-finite samples)\n",
+            (unsigned long long)s->blocks, (unsigned long long)s->blocks_gapped,
+            (unsigned long long)s->blocks_skipped, (unsigned long long)s->nonfinite_samples);
+    if (r->diag)
+        diag_table(out, r->diag);
     if (r->dft_checked)
         fprintf(out, "dft check  %llu transforms, max rel err %.3g\n",
                 (unsigned long long)s->dft_checked, s->dft_max_rel_err);

@@ -33,6 +33,7 @@ typedef struct {
     uint64_t first_sample, end_sample;
     vib_analyzer_stats stats;
     bool dft_checked;            /* the FFTW self-check was on */
+    const vib_diagnostics *diag; /* aliasing, leakage, gaps; NULL: not evaluated */
 } vibc_spectrum_report;
 
 /* NULL when out of memory. */
@@ -42,7 +43,8 @@ json_t *vibc_spectrum_json(const vibc_spectrum_report *r);
  * freq_hz,ch<I>,... for several (they must share n and fs). */
 void vibc_spectrum_csv(FILE *out, const vibc_spectrum_report *r, size_t count);
 
-/* The description, the counters and the peaks; every line too if all_lines. */
+/* The description, the counters, the diagnostics' flags (one line, then the
+ * reasons of those not "none") and the peaks; every line too if all_lines. */
 void vibc_spectrum_table(FILE *out, const vibc_spectrum_report *r, bool all_lines);
 
 #endif

@@ -128,8 +128,13 @@ void vibc_diagnostics_flags(const vibc_spectrum_view *v, char *buf, size_t cap)
     json_object_foreach(v->diagnostics, key, m) {
         if (!strcmp(key, "dft_check"))
             continue;
+        json_t *risk = json_is_object(m) ? json_object_get(m, "risk") : NULL;
         if (json_is_true(m)) {
             ADD_FLAG("%.40s", key);
+        } else if (json_is_string(risk)) {
+            /* aliasing, leakage, gaps: {"risk": "none"|"possible"|"likely", ...} */
+            if (strcmp(json_string_value(risk), "none") != 0)
+                ADD_FLAG("%.40s %.20s", key, json_string_value(risk));
         } else if (json_is_object(m)) {
             const char *sub;
             json_t *s;
@@ -150,7 +155,19 @@ void vibc_spectrum_view_line(FILE *out, const vibc_spectrum_view *v, size_t peak
         fprintf(out, " %.2f Hz %.4g %s", v->h.peaks[i].freq_hz, v->h.peaks[i].value, v->h.unit);
     if (v->h.npeaks == 0)
         fputs(" (no peaks)", out);
-    fprintf(out, "  [%s]\n", flags[0] ? flags : "-");
+    /* Each flag in its own brackets: "  [aliasing likely] [gaps possible]". */
+    if (!flags[0]) {
+        fputs("  [-]\n", out);
+        return;
+    }
+    fputs(" ", out);
+    for (char *f = flags, *next; f; f = next) {
+        next = strchr(f, ',');
+        if (next)
+            *next++ = 0;
+        fprintf(out, " [%s]", f);
+    }
+    fputs("\n", out);
 }
 
 void vibc_spectrum_view_table(FILE *out, const vibc_spectrum_view *v, bool all_lines)

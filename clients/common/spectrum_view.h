@@ -38,12 +38,14 @@ void vibc_spectrum_view_csv(FILE *out, const vibc_spectrum_view *v, size_t count
 void vibc_spectrum_view_table(FILE *out, const vibc_spectrum_view *v, bool all_lines);
 
 /* One line: time, channel, seq, the top `peaks` peaks with units, and the
- * diagnostics flags ("-" when none). */
+ * diagnostics flags, each in brackets ("  [aliasing likely] [gaps possible]",
+ * "  [-]" when none). */
 void vibc_spectrum_view_line(FILE *out, const vibc_spectrum_view *v, size_t peaks);
 
 /* The diagnostics that raise a flag, comma-separated, into buf ("" if none):
- * a member that is true, or an object member with a true boolean inside
- * ("aliasing" or "aliasing.suspect"); dft_check is reported as
+ * an object member with a "risk" other than "none" ("aliasing likely",
+ * "gaps possible"), a member that is true, or an object member with a true
+ * boolean inside ("aliasing" or "aliasing.suspect"); dft_check is reported as
  * "dft_check" when max_rel_err exceeds 1e-6 (the transform disagrees with
  * FFTW far beyond rounding). */
 void vibc_diagnostics_flags(const vibc_spectrum_view *v, char *buf, size_t cap);

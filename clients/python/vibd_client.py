@@ -7,6 +7,9 @@ sample producer, handing spectra back as numpy arrays.
     header, values, freqs = c.spectrum("accel_x")
     for header, values, freqs in c.subscribe("accel_x", count=10):
         ...
+    d = c.damping("accel_x", signal=True)       # events, latest, stats, signal
+    for event in c.subscribe_events("damping", "accel_x", count=1):
+        print(event["modes"])
     vibd_client.send_samples(["x", "y"], 25600.0, samples, endpoint="tcp://127.0.0.1:5557")
 
 Errors: an {"ok": false} reply raises ErrorReply (its text is the daemon's);
@@ -157,18 +160,65 @@ class Client:
         """Restarts the channel's averaging."""
         return self._simple({"cmd": "reset", "channel": channel})
 
-    def subscribe(self, channel=None, count=None, seconds=None, timeout=None):
-        """Yields (header, float32 values, frequencies) per published spectrum
-        of channel (None: every channel) until count spectra or seconds have
-        passed (None: for ever).  Raises NoDaemon when nothing at all, not
-        even the once-a-second status, arrives within timeout (default: the
-        client's timeout)."""
+    def damping(self, channel, signal=False):
+        """The channel's damping results (a dict): "damping" ("on", "off"
+        or "waiting"), "events" (the last 16, oldest first, each shaped like
+        the damping/<channel> header), "latest" (the newest or None) and
+        "stats"; with signal=True also "signal" (None before any event, else
+        fs, start_s, n, "samples" as a float64 numpy array, NaN for null,
+        and "decimated": K when the event was longer than 16384 samples and
+        the samples are (min, max) pairs of buckets of K)."""
+        reply = self._simple({"cmd": "damping", "channel": channel, "signal": bool(signal)})
+        for key in ("events", "latest", "stats"):
+            if key not in reply:
+                raise ProtocolError(f"{self.endpoint}: damping reply without {key!r}")
+        if reply.get("channel") != channel:
+            raise ProtocolError(f"{self.endpoint}: asked for the damping of {channel!r}, got "
+                                f"{reply.get('channel')!r}")
+        sig = reply.get("signal")
+        if isinstance(sig, dict):
+            sig["samples"] = np.array([np.nan if v is None else v
+                                       for v in sig.get("samples", [])], dtype=np.float64)
+        return reply
+
+    def subscribe_events(self, kind, channel=None, count=None, seconds=None, timeout=None):
+        """Yields the header dicts of published events of kind "damping" or
+        "alert" (or a tuple of both) for channel (None: every channel), until
+        count events or seconds have passed (None: for ever).  Raises
+        NoDaemon like subscribe()."""
+        kinds = (kind,) if isinstance(kind, str) else tuple(kind)
+        for k in kinds:
+            if k not in ("damping", "alert"):
+                raise ValueError(f"event kind {k!r}: expected 'damping' or 'alert'")
+        topics = [f"{k}/{channel or ''}" for k in kinds]
+        for topic, frames in self._listen(topics, count, seconds, timeout):
+            if len(frames) != 3:
+                raise ProtocolError(f"{self.publish}: {topic} message of {len(frames)} "
+                                    f"frames (expected 3)")
+            try:
+                header = json.loads(bytes(frames[1]).decode("utf-8"))
+            except (UnicodeDecodeError, ValueError) as e:
+                raise ProtocolError(f"{self.publish}: {topic} header is not JSON: "
+                                    f"{e}") from None
+            if not isinstance(header, dict):
+                raise ProtocolError(f"{self.publish}: {topic} header is not a JSON object")
+            # Prefix matching: damping/x also brings damping/x2.
+            if channel is not None and header.get("channel") != channel:
+                continue
+            yield header
+
+    def _listen(self, topics, count, seconds, timeout, accept=None):
+        """Yields (topic, frames) of messages whose topic starts with one of
+        topics, while the count of those accepted (accept(frames) true; all
+        if None) stays below count.  The status topic is subscribed too, to
+        tell a daemon that is there from none; it is not yielded."""
         timeout = self.timeout if timeout is None else timeout
         sock = self._ctx.socket(zmq.SUB)
         sock.setsockopt(zmq.LINGER, 0)
         sock.setsockopt(zmq.MAXMSGSIZE, FRAME_MAX)
-        topic = "spectrum/" + (channel or "")
-        sock.setsockopt(zmq.SUBSCRIBE, topic.encode("utf-8"))
+        wanted = [t.encode("utf-8") for t in topics]
+        for t in wanted:
+            sock.setsockopt(zmq.SUBSCRIBE, t)
         sock.setsockopt(zmq.SUBSCRIBE, b"status")
         sock.connect(self.publish)
         start = time.monotonic()
@@ -192,17 +242,105 @@ class Client:
                     continue
                 frames = sock.recv_multipart()
                 heard = True
-                if not frames[0].startswith(b"spectrum/"):
+                if not any(frames[0].startswith(t) for t in wanted):
                     continue
-                if len(frames) != 3:
-                    raise ProtocolError(f"{self.publish}: spectrum message of {len(frames)} "
-                                        f"frames (expected 3)")
-                s = _spectrum(frames[1], frames[2])
-                # Subscriptions match prefixes: spectrum/x also brings spectrum/x2.
-                if channel is not None and s[0].get("channel") != channel:
+                before = shown
+                shown += 1
+                yield frames[0].decode("utf-8", "replace"), frames
+                # The consumer may skip a message (another channel's): it
+                # tells us by sending False back.
+                del before
+        finally:
+            sock.close()
+
+    def subscribe(self, channel=None, count=None, seconds=None, timeout=None):
+        """Yields (header, float32 values, frequencies) per published spectrum
+        of channel (None: every channel) until count spectra or seconds have
+        passed (None: for ever).  Raises NoDaemon when nothing at all, not
+        even the once-a-second status, arrives within timeout (default: the
+        client's timeout)."""
+        def take(frames):
+            if len(frames) != 3:
+                raise ProtocolError(f"{self.publish}: spectrum message of {len(frames)} "
+                                    f"frames (expected 3)")
+            s = _spectrum(frames[1], frames[2])
+            # Subscriptions match prefixes: spectrum/x also brings spectrum/x2.
+            if channel is not None and s[0].get("channel") != channel:
+                return None
+            return s
+        return self._listen(["spectrum/" + (channel or "")], take, count, seconds, timeout)
+
+    def subscribe_events(self, kind, channel=None, count=None, seconds=None, timeout=None):
+        """Yields the header dicts of published events of kind "damping" or
+        "alert" (or a tuple of both kinds) of channel (None: every channel)
+        until count events or seconds have passed (None: for ever).  Raises
+        NoDaemon like subscribe()."""
+        kinds = (kind,) if isinstance(kind, str) else tuple(kind)
+        for k in kinds:
+            if k not in ("damping", "alert"):
+                raise ValueError(f"event kind {k!r}: expected 'damping' or 'alert'")
+
+        def take(frames):
+            topic = bytes(frames[0]).decode("utf-8", "replace")
+            if len(frames) != 3:
+                raise ProtocolError(f"{self.publish}: {topic} message of {len(frames)} "
+                                    f"frames (expected 3)")
+            try:
+                header = json.loads(bytes(frames[1]).decode("utf-8"))
+            except (UnicodeDecodeError, ValueError) as e:
+                raise ProtocolError(f"{self.publish}: {topic} header is not JSON: "
+                                    f"{e}") from None
+            if not isinstance(header, dict):
+                raise ProtocolError(f"{self.publish}: {topic} header is not a JSON object")
+            # Prefix matching: damping/x also brings damping/x2.
+            if channel is not None and header.get("channel") != channel:
+                return None
+            return header
+        return self._listen([f"{k}/{channel or ''}" for k in kinds], take, count, seconds,
+                            timeout)
+
+    def _listen(self, topics, take, count, seconds, timeout):
+        """Yields take(frames) for each message whose topic starts with one of
+        topics (None from take: skipped, not counted) until count items or
+        seconds have passed.  The status topic is subscribed too, so that a
+        daemon that is there is told from none; it is not handed to take."""
+        timeout = self.timeout if timeout is None else timeout
+        wanted = [t.encode("utf-8") for t in topics]
+        sock = self._ctx.socket(zmq.SUB)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.MAXMSGSIZE, FRAME_MAX)
+        for t in wanted:
+            sock.setsockopt(zmq.SUBSCRIBE, t)
+        sock.setsockopt(zmq.SUBSCRIBE, b"status")
+        sock.connect(self.publish)
+        start = time.monotonic()
+        heard, shown = False, 0
+        try:
+            while count is None or shown < count:
+                limits = []
+                if seconds is not None:
+                    limits.append(start + seconds)
+                if not heard:
+                    limits.append(start + timeout)
+                wait = None
+                if limits:
+                    wait = min(limits) - time.monotonic()
+                    if wait <= 0:
+                        if not heard:
+                            raise NoDaemon(f"nothing published at {self.publish} within "
+                                           f"{timeout * 1000:.0f} ms (is vibd running there?)")
+                        return
+                if not sock.poll(None if wait is None else max(1, math.ceil(wait * 1000))):
+                    continue
+                frames = sock.recv_multipart()
+                heard = True
+                if not any(frames[0].startswith(t) for t in wanted):
+                    continue
+                item = take(frames)
+                if item is None:
                     continue
                 shown += 1
-                yield s
+                yield item
         finally:
             sock.close()
 

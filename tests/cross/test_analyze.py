@@ -294,7 +294,8 @@ def test_nan_blocks_skipped_and_counted(tmp_path):
     x[2000] = np.inf
     x[2001] = -np.inf
     path = write_wav(tmp_path / "nan.wav", fs, x, "float32")
-    proc = run_vibctl("analyze", path, "--n", n)
+    # max_missing 0: skip any block missing a sample (fitting them: test_gaps.py).
+    proc = run_vibctl("analyze", path, "--n", n, "--max-missing", 0)
     assert_no_sanitizer_report(proc)
     assert proc.returncode == 0
     assert "3 non-finite samples" in proc.stderr and "nan.wav" in proc.stderr

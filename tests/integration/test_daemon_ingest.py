@@ -162,20 +162,38 @@ def test_malformed_ingest_is_refused_and_others_go_on(daemon, case):
     assert text in daemon.stderr() or "ingest" in daemon.stderr()
 
 
-def test_nan_samples_are_counted_and_blocks_skipped(daemon):
+def test_nan_samples_are_counted_and_blocks_fitted(daemon):
+    """NaN/Inf samples are missing samples: the block holding them is fitted by
+    least squares over the rest (issue 4), not skipped; a block missing more
+    than max_missing (0.2) is skipped and counted."""
     x = tone(FS, [1000.0], [0.5], COUNT).astype("<f4")
     x[10] = np.nan
     x[20] = np.inf
-    daemon.subscriber()
+    sub = daemon.subscriber()
     daemon.push({"channel": "nan", "fs": FS, "format": "f32le", "seq": 7}, x.tobytes())
     c = wait_for(lambda: (c := daemon.channel_status("nan")) and c["messages"] == 1 and c,
                  "the NaN message on channel nan")
-    assert c["nonfinite_samples"] == 2 and c["blocks_skipped_nonfinite"] == 1
-    assert c["blocks"] == K - 1
+    assert c["nonfinite_samples"] == 2 and c["blocks_gapped"] == 1
+    assert c["blocks_skipped"] == 0 and c["blocks_skipped_nonfinite"] == 0
+    assert c["blocks"] == K
     assert "2 NaN/Inf samples" in c["last_error"] and "seq 7" in c["last_error"]
     assert daemon.ingest_status()["nonfinite_samples"] == 2
+    # The average of the K blocks (one of them fitted): 1000 Hz is bin 125, 0.5.
+    h, values = daemon.next_spectrum("nan")
+    assert h["diagnostics"]["gaps"]["missing_samples"] == 2
+    assert values[125] == pytest.approx(0.5, rel=1e-3)
+    assert abs(h["peaks"][0]["freq_hz"] - 1000.0) < h["df"] / 2
+    # A block with 30% of its samples NaN is skipped and counted.
+    y = tone(FS, [1000.0], [0.5], K * N // 2).astype("<f4")
+    y[: int(0.3 * N)] = np.nan
+    daemon.push({"channel": "nan", "fs": FS, "format": "f32le", "seq": 8}, y.tobytes())
+    c = wait_for(lambda: (c := daemon.channel_status("nan")) and c["messages"] == 2 and c,
+                 "the second message on channel nan")
+    assert c["blocks_skipped"] >= 1 and c["blocks_skipped_nonfinite"] == c["blocks_skipped"]
+    assert c["blocks_skipped_missing"] == c["blocks_skipped"]
+    assert c["blocks"] + c["blocks_skipped"] == 2 * K
     # The channel still works: a clean average of K more blocks comes out.
-    daemon.push({"channel": "nan", "fs": FS, "format": "f32le", "seq": 8},
+    daemon.push({"channel": "nan", "fs": FS, "format": "f32le", "seq": 9},
                 tone(FS, [1000.0], [0.5], K * N // 2).astype("<f4").tobytes())
     h, _ = daemon.next_spectrum("nan")
     assert all(math.isfinite(p["value"]) for p in h["peaks"])

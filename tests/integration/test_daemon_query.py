@@ -129,7 +129,7 @@ def test_reset_restarts_averaging(daemon):
 # request -> the exact error text
 ERRORS = [
     ({"cmd": "nope"}, "unknown command 'nope' (expected list, status, spectrum, history, "
-                      "replay or reset)"),
+                      "replay, reset or damping)"),
     ({"cmd": "spectrum"}, "spectrum: missing argument 'channel'"),
     ({"cmd": "spectrum", "channel": 3}, None),
     ({"cmd": "spectrum", "chanel": "ch"}, None),

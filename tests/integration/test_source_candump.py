@@ -3,7 +3,7 @@ here in `candump -l` form (classic `#` frames with a counter byte and 3 int16
 samples, FD `##` frames with a counter byte and 31 samples) replayed through
 the CAN decoders: the tone comes out at the right frequency and amplitude
 (scale applied) with the log's timestamps as t_start; a counter gap is
-counted as dropped frames; malformed lines and a timestamp going backwards
+counted as dropped frames and its positions fitted over (no restart); malformed lines and a timestamp going backwards
 are counted with their line number while the daemon runs on; pacing follows
 the timestamps.  can: on a machine without that interface (or without CAN in
 the kernel) the source sits in state retrying with a clear error and the rest
@@ -126,7 +126,7 @@ def test_unit_of_a_can_channel(tmp_path):
         check_clean_exit(d)
 
 
-def test_counter_gap_counted_as_drop(tmp_path):
+def test_counter_gap_counted_and_fitted(tmp_path):
     frames = 1200
     log = tmp_path / "gap.log"
     log.write_text("\n".join(log_lines(False, frames, skip={20, 21})) + "\n")   # 2 frames lost
@@ -137,17 +137,27 @@ def test_counter_gap_counted_as_drop(tmp_path):
         ch = st["channels"]["hub"]
         assert ch["gaps"] == 1 and ch["dropped_frames"] == 2 and ch["missing_samples"] == 6
         assert ch["frames"] == frames - 2
-        assert ch["dropped"]["gap"] == 20 * 3      # the partial block before the gap
+        # Nothing discarded, no restart: the 6 positions are a gap in the stream.
+        assert ch["dropped"]["gap"] == 0 and ch["gap_positions"] == 6
         cs = d.channel_status("hub")
-        assert cs["dropped"]["restart"] == 20 * 3 and "counter gap" in cs["last_error"]
-        # Not stitched: the analysis after the gap starts at its first frame's time.
+        assert cs["dropped"]["restart"] == 0 and cs["restarts"] == 0
+        assert "counter gap" in cs["last_error"]
+        assert cs["gap_samples"] == 6 and cs["gaps"] == 1 and cs["blocks_gapped"] == 1
+        assert cs["samples_in"] == (frames - 2) * 3
+        assert cs["samples_analysed"] + cs["samples_pending"] == cs["samples_in"]
+        # Neither stitched nor zero-filled: the first block holds the gap at its
+        # true place (positions 60..65) and is fitted by least squares; the
+        # stream's time runs on over it.
         wait_for(lambda: latest_spectrum(d, "hub"), "a spectrum of hub")
         rep, fr = d.query({"cmd": "history", "channel": "hub", "count": 4})
         h, values = json.loads(fr[0]), np.frombuffer(fr[1], "<f4")
-        assert h["seq"] == 0     # the first spectrum: the blocks after the gap
+        assert h["seq"] == 0
         check_tone(h, values)
-        t_after_gap = T0 + 22 * 3 / FS
-        assert h["t_start"] == pytest.approx(t_after_gap, abs=1e-6)
+        assert h["t_start"] == pytest.approx(T0, abs=1e-6)
+        assert h["t_end"] == pytest.approx(T0 + (N + (K - 1) * N // 2) / FS, abs=1e-6)
+        g = h["diagnostics"]["gaps"]
+        assert g["method"] == "ls" and g["missing_samples"] == 6 and g["blocks_ls"] == 1
+        assert g["missing"] == pytest.approx(6 / (K * N))
     finally:
         check_clean_exit(d)
 

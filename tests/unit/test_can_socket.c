@@ -4,7 +4,8 @@
  * goes to vibd_can_read() as a CAN_RAW socket would.  Checked: the kernel ->
  * vib_can_frame conversion (FD vs classic, flags, len8_dlc), decoded samples
  * of a known tone reaching the channels' spectra with the scale applied,
- * error frames counted by class, a counter gap counted as dropped frames,
+ * error frames counted by class, a counter gap counted as dropped frames and
+ * pushed into the channel as missing positions (fitted, not discarded),
  * records of a wrong size counted; and opening a CAN socket on an interface
  * that does not exist (or a kernel without CAN) failing with a clear error. */
 #include <setjmp.h>
@@ -300,14 +301,39 @@ static void test_counter_gap_counted(void **state)
     assert_int_equal(r->gaps, 1);
     assert_int_equal(st.dropped_frames, 2);
     assert_int_equal(st.missing_samples, 6);
-    assert_int_equal(r->gap_discarded, 30);    /* the partial block before the gap */
+    /* Nothing discarded, no restart: the 6 positions are a gap in the stream. */
+    assert_int_equal(r->gap_discarded, 0);
+    assert_int_equal(r->gap_positions, 6);
     vibd_channel *cls = vibd_channels_find(f->chans, "cls");
     assert_int_equal(cls->c.samples_in, 38 * 3);
-    assert_int_equal(cls->c.dropped_restart, 30);
+    assert_int_equal(cls->c.dropped_restart, 0);
+    assert_int_equal(cls->c.restarts, 0);
+    assert_int_equal(cls->c.gaps, 1);
     assert_non_null(strstr(cls->last_error, "counter gap"));
-    /* 84 samples after the gap: one block of them, not stitched to the 30 before. */
+    vib_analyzer_stats st2;
+    vib_analyzer_stats_get(cls->an, &st2);
+    assert_int_equal(st2.gap_samples, 6);
+    /* 114 samples + 6 missing = 120 positions: one block of 64, positions 30..35
+     * missing (9%, under max_missing): fitted by least squares over the 58
+     * present, the tone as without the gap; the other 56 wait for the next. */
+    assert_int_equal(st2.blocks, 1);
+    assert_int_equal(st2.blocks_gapped, 1);
+    assert_int_equal(vibd_channel_pending(cls), 120 - 64);
+    assert_int_equal(vibd_channel_analysed(cls), 64 - 6);
     assert_int_equal(vibd_channel_history_count(cls), 1);
-    check_history(cls, 1);
+    /* The tone's own line is fitted exactly (its sinusoid over the present
+     * samples); the lines beside it pick up some of it over the gap, which
+     * moves the interpolated peak within the line. */
+    const vibd_spectrum_slot *slot = vibd_channel_history_at(cls, 0);
+    const vib_spectrum_header *h = &slot->header;
+    double v[N / 2 + 1];
+    vib_error err = {0};
+    assert_int_equal(vib_spectrum_payload_decode(h, slot->payload, h->lines * 4, v, N / 2 + 1,
+                                                 &err), VIB_OK);
+    assert_true(fabs(v[8] - AMP) < 1e-4);
+    assert_true(fabs(h->peaks[0].freq_hz - F0) < h->df / 2);
+    /* Time runs on over the gap: the block starts at the first frame. */
+    assert_true(fabs(h->t_end - h->t_start - 64 / FS) < 1e-9);
 }
 
 static void test_open_missing_interface(void **state)

@@ -255,6 +255,23 @@ static void test_defaults(void **state)
     assert_int_equal(c->analysis.peaks, 5);
     assert_int_equal(c->analysis.fftw_check, 100);
     assert_int_equal(c->analysis.history, 16);
+    /* Diagnostics and damping: on, with the thresholds of docs/config.md. */
+    assert_true(c->analysis.diagnostics);
+    assert_true(c->analysis.diag.alias_edge == 0.8);
+    assert_true(c->analysis.diag.alias_edge_ratio == 0.05);
+    assert_true(c->analysis.diag.alias_peak_rel == 0.001);
+    assert_true(c->analysis.diag.leakage_possible == 0.01);
+    assert_true(c->analysis.diag.leakage_likely == 0.05);
+    assert_true(c->analysis.diag.max_missing == 0.2);
+    assert_int_equal(c->analysis.diag.nexpect, 0);
+    assert_true(c->analysis.diag.sensor_bw_hz == 0.0 && c->analysis.diag.aa_filter_hz == 0.0);
+    assert_string_equal(c->analysis.sensor, "");
+    assert_true(c->analysis.damping);
+    assert_true(c->analysis.damping_cfg.decay_trigger == 10.0);
+    assert_true(c->analysis.damping_cfg.decay_max_s == 2.0);
+    assert_int_equal(c->analysis.damping_cfg.max_modes, 4);
+    assert_true(c->analysis.damping_cfg.mode_floor_db == 30.0);
+    assert_true(c->analysis.damping_cfg.min_r2 == 0.9);
     assert_int_equal(c->nsources, 0);
     assert_int_equal(c->nchannels, 0);
 
@@ -265,6 +282,182 @@ static void test_defaults(void **state)
     assert_false(f->cfg.sources[0].loop);
     assert_int_equal(parse(f, "[source s]\ntype = zmq\nendpoint = inproc://x\n"), VIB_OK);
     assert_int_equal(f->cfg.sources[0].pattern, VIBD_ZMQ_PULL);
+}
+
+/* Every diagnostics and damping key, in [analysis] and overridden in a
+ * channel, and the channel-only declarations. */
+static void test_quality_keys(void **state)
+{
+    fixture *f = *state;
+    const char *text =
+        "[analysis]\n"
+        "diagnostics = false\n"
+        "alias_edge = 0.7\n"
+        "alias_edge_ratio = 0.1\n"
+        "alias_peak_rel = 0.01\n"
+        "leakage_possible = 0.02\n"
+        "leakage_likely = 0.2\n"
+        "max_missing = 0\n"
+        "damping = off\n"
+        "decay_trigger = 20\n"
+        "decay_max_s = 5.5\n"
+        "damping_modes = 8\n"
+        "damping_floor_db = 40\n"
+        "damping_min_r2 = 0.95\n"
+        "[source z]\ntype = zmq\nendpoint = inproc://x\n"
+        "[channel slow]\n"
+        "source = z\n"
+        "diagnostics = true\n"
+        "max_missing = 0.5\n"
+        "expect_hz = 50, 120.5,3000\n"
+        "sensor_bw_hz = 10000\n"
+        "aa_filter_hz = 2000\n"
+        "sensor = acc-1.z\n"
+        "damping = yes\n"
+        "damping_modes = 1\n"
+        "[channel plain]\nsource = z\n";
+    int rc = parse(f, text);
+    for (size_t i = 0; i < f->probs.count; i++)
+        print_message("  %s\n", f->probs.items[i].text);
+    assert_int_equal(rc, VIB_OK);
+    const vibd_analysis *a = &f->cfg.analysis;
+    assert_false(a->diagnostics);
+    assert_true(a->diag.alias_edge == 0.7);
+    assert_true(a->diag.alias_edge_ratio == 0.1);
+    assert_true(a->diag.alias_peak_rel == 0.01);
+    assert_true(a->diag.leakage_possible == 0.02);
+    assert_true(a->diag.leakage_likely == 0.2);
+    assert_true(a->diag.max_missing == 0.0);
+    assert_false(a->damping);
+    assert_true(a->damping_cfg.decay_trigger == 20.0);
+    assert_true(a->damping_cfg.decay_max_s == 5.5);
+    assert_int_equal(a->damping_cfg.max_modes, 8);
+    assert_true(a->damping_cfg.mode_floor_db == 40.0);
+    assert_true(a->damping_cfg.min_r2 == 0.95);
+    const vibd_channel_config *ch = vibd_config_channel(&f->cfg, "slow");
+    assert_int_equal(ch->overrides, VIBD_AN_DIAGNOSTICS | VIBD_AN_MAX_MISSING |
+                                        VIBD_AN_EXPECT_HZ | VIBD_AN_SENSOR_BW_HZ |
+                                        VIBD_AN_AA_FILTER_HZ | VIBD_AN_SENSOR |
+                                        VIBD_AN_DAMPING | VIBD_AN_DAMPING_MODES);
+    const vibd_analysis *c = &ch->analysis;
+    assert_true(c->diagnostics);
+    assert_true(c->diag.max_missing == 0.5);
+    assert_true(c->diag.alias_edge == 0.7);          /* from [analysis] */
+    assert_int_equal(c->diag.nexpect, 3);
+    assert_true(c->diag.expect_hz[0] == 50.0);
+    assert_true(c->diag.expect_hz[1] == 120.5);
+    assert_true(c->diag.expect_hz[2] == 3000.0);
+    assert_true(c->diag.sensor_bw_hz == 10000.0);
+    assert_true(c->diag.aa_filter_hz == 2000.0);
+    assert_string_equal(c->sensor, "acc-1.z");
+    assert_true(c->damping);
+    assert_int_equal(c->damping_cfg.max_modes, 1);
+    assert_true(c->damping_cfg.decay_max_s == 5.5);
+    ch = vibd_config_channel(&f->cfg, "plain");
+    assert_int_equal(ch->overrides, 0);
+    assert_true(vibd_analysis_same(&ch->analysis, a));
+    /* The analyzer gets the diagnostics settings. */
+    vib_analyzer_config ac;
+    vib_error err = {0};
+    ch = vibd_config_channel(&f->cfg, "slow");
+    assert_int_equal(vibd_analysis_to_analyzer(&ch->analysis, 8000.0, &ac, &err), VIB_OK);
+    assert_true(ac.diagnostics);
+    assert_int_equal(ac.diag.nexpect, 3);
+    assert_true(ac.diag.expect_hz[2] == 3000.0);
+    assert_true(ac.diag.sensor_bw_hz == 10000.0 && ac.diag.aa_filter_hz == 2000.0);
+    assert_true(ac.diag.max_missing == 0.5 && ac.diag.leakage_likely == 0.2);
+    /* Sixteen frequencies are the most. */
+    assert_int_equal(parse(f, "[source z]\ntype = zmq\nendpoint = inproc://x\n[channel x]\n"
+                              "source = z\nexpect_hz = 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n"),
+                     VIB_OK);
+    assert_int_equal(f->cfg.channels[0].analysis.diag.nexpect, 16);
+    assert_true(f->cfg.channels[0].analysis.diag.expect_hz[15] == 16.0);
+}
+
+static void test_quality_bad(void **state)
+{
+    expect_only(state, "[analysis]\ndiagnostics = maybe\n",
+                "t.conf:2: [analysis] diagnostics = maybe: not a boolean (true or false)");
+    expect_only(state, "[analysis]\nalias_edge = 1\n",
+                "t.conf:2: [analysis] alias_edge = 1: must be in (0, 1)");
+    expect_only(state, "[analysis]\nalias_edge = 0\n",
+                "t.conf:2: [analysis] alias_edge = 0: must be in (0, 1)");
+    expect_only(state, "[analysis]\nalias_edge_ratio = 0\n",
+                "t.conf:2: [analysis] alias_edge_ratio = 0: must be in (0, 1]");
+    expect_only(state, "[analysis]\nalias_peak_rel = 2\n",
+                "t.conf:2: [analysis] alias_peak_rel = 2: must be in (0, 1]");
+    expect_only(state, "[analysis]\nleakage_possible = x\n",
+                "t.conf:2: [analysis] leakage_possible = x: not a number");
+    expect_only(state, "[analysis]\nleakage_likely = -0.1\n",
+                "t.conf:2: [analysis] leakage_likely = -0.1: must be in (0, 1]");
+    expect_only(state, "[analysis]\nmax_missing = 1\n",
+                "t.conf:2: [analysis] max_missing = 1: must be in [0, 1)");
+    expect_only(state, "[analysis]\nmax_missing = nan\n",
+                "t.conf:2: [analysis] max_missing = nan: not a number");
+    expect_only(state, "[analysis]\ndamping = 2\n",
+                "t.conf:2: [analysis] damping = 2: not a boolean (true or false)");
+    expect_only(state, "[analysis]\ndecay_trigger = 1\n",
+                "t.conf:2: [analysis] decay_trigger = 1: must be in (1, 1e+06]");
+    expect_only(state, "[analysis]\ndecay_max_s = 0\n",
+                "t.conf:2: [analysis] decay_max_s = 0: must be in (0, 60]");
+    expect_only(state, "[analysis]\ndecay_max_s = 61\n",
+                "t.conf:2: [analysis] decay_max_s = 61: must be in (0, 60]");
+    expect_only(state, "[analysis]\ndamping_modes = 0\n",
+                "t.conf:2: [analysis] damping_modes = 0: must be in [1, 8]");
+    expect_only(state, "[analysis]\ndamping_modes = 9\n",
+                "t.conf:2: [analysis] damping_modes = 9: must be in [1, 8]");
+    expect_only(state, "[analysis]\ndamping_floor_db = 0\n",
+                "t.conf:2: [analysis] damping_floor_db = 0: must be in (0, 200]");
+    expect_only(state, "[analysis]\ndamping_min_r2 = 1.5\n",
+                "t.conf:2: [analysis] damping_min_r2 = 1.5: must be in [0, 1]");
+    /* Across keys: at the section's line. */
+    expect_only(state, "[analysis]\nleakage_possible = 0.1\n",
+                "t.conf:1: [analysis] leakage_possible = 0.1 above leakage_likely = 0.05: the "
+                "threshold of possible must not exceed that of likely");
+    /* Declarations belong to one channel. */
+    expect_only(state, "[analysis]\nexpect_hz = 50\n",
+                "t.conf:2: [analysis] expect_hz: a declaration of one channel: it belongs in a "
+                "[channel] section");
+    expect_only(state, "[daemon]\nsensor = a\n",
+                "t.conf:2: [daemon] sensor: a declaration of one channel: it belongs in a "
+                "[channel] section");
+    expect_only(state, "[daemon]\nmax_missing = 0.1\n",
+                "t.conf:2: [daemon] max_missing: an analysis setting: it belongs in [analysis] "
+                "or a [channel]");
+    const char *z = "[source z]\ntype = zmq\nendpoint = inproc://x\n[channel x]\nsource = z\n";
+    char text[1024];
+    static const struct {
+        const char *line, *problem;
+    } cases[] = {
+        {"expect_hz = 50,x", "t.conf:6: [channel x] expect_hz = 50,x: frequency 2 'x': not a "
+                             "number"},
+        {"expect_hz = 50,,60", "t.conf:6: [channel x] expect_hz = 50,,60: frequency 2 is empty "
+                               "(a list like 50, 100, 150)"},
+        {"expect_hz = 50,", "t.conf:6: [channel x] expect_hz = 50,: frequency 2 is empty (a "
+                            "list like 50, 100, 150)"},
+        {"expect_hz = 0", "t.conf:6: [channel x] expect_hz = 0: frequency 1 '0': must be in (0, "
+                          "1e+09] Hz"},
+        {"expect_hz = -5", "t.conf:6: [channel x] expect_hz = -5: frequency 1 '-5': must be in "
+                           "(0, 1e+09] Hz"},
+        {"expect_hz = 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17",
+         "t.conf:6: [channel x] expect_hz = 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17: more "
+         "than 16 frequencies"},
+        {"sensor_bw_hz = 0", "t.conf:6: [channel x] sensor_bw_hz = 0: must be in (0, 1e+09] Hz"},
+        {"aa_filter_hz = inf", "t.conf:6: [channel x] aa_filter_hz = inf: not a number"},
+        {"sensor = a b", "t.conf:6: [channel x] sensor = a b: not a sensor name (1 to 31 "
+                         "characters of A-Z a-z 0-9 _ . -)"},
+        {"sensor = 0123456789abcdef0123456789abcdef",
+         "t.conf:6: [channel x] sensor = 0123456789abcdef0123456789abcdef: not a sensor name (1 "
+         "to 31 characters of A-Z a-z 0-9 _ . -)"},
+        {"max_missing = -1", "t.conf:6: [channel x] max_missing = -1: must be in [0, 1)"},
+        {"leakage_likely = 0.005", "t.conf:4: [channel x] leakage_possible = 0.01 above "
+                                   "leakage_likely = 0.005: the threshold of possible must not "
+                                   "exceed that of likely"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        snprintf(text, sizeof text, "%s%s\n", z, cases[i].line);
+        expect_only(state, text, cases[i].problem);
+    }
 }
 
 static void test_syntax(void **state)
@@ -723,6 +916,30 @@ static void test_same(void **state)
     assert_true(vibd_channel_config_same(a, &a->channels[0], b, &b->channels[0]));
     assert_int_equal(vibd_config_parse("b", c2, strlen(c2), b, &f->probs), VIB_OK);
     assert_false(vibd_channel_config_same(a, &a->channels[0], b, &b->channels[0]));
+    /* Diagnostics and damping settings and declarations: each one changes the channel. */
+    const char *quality[] = {"diagnostics = false\n", "alias_edge = 0.9\n",
+                             "alias_edge_ratio = 0.2\n", "alias_peak_rel = 0.5\n",
+                             "leakage_possible = 0.03\n", "leakage_likely = 0.5\n",
+                             "max_missing = 0.3\n", "damping = false\n",
+                             "decay_trigger = 5\n", "decay_max_s = 1\n",
+                             "damping_modes = 2\n", "damping_floor_db = 20\n",
+                             "damping_min_r2 = 0.5\n", "expect_hz = 50\n",
+                             "expect_hz = 50,60\n", "sensor_bw_hz = 100\n",
+                             "aa_filter_hz = 100\n", "sensor = s1\n"};
+    const char *qbase = "[source s]\ntype = file\npath = a.wav\n[channel x]\nsource = s\n"
+                        "index = 0\nexpect_hz = 50,70\n";
+    assert_int_equal(vibd_config_parse("a", qbase, strlen(qbase), a, &f->probs), VIB_OK);
+    for (size_t i = 0; i < sizeof quality / sizeof quality[0]; i++) {
+        char t[256];
+        snprintf(t, sizeof t, "[source s]\ntype = file\npath = a.wav\n[channel x]\nsource = s\n"
+                 "index = 0\n%s%s", strncmp(quality[i], "expect_hz", 9) ? "expect_hz = 50,70\n"
+                                                                       : "", quality[i]);
+        assert_int_equal(vibd_config_parse("b", t, strlen(t), b, &f->probs), VIB_OK);
+        if (vibd_channel_config_same(a, &a->channels[0], b, &b->channels[0]))
+            fail_msg("%s did not change the channel", quality[i]);
+    }
+    assert_int_equal(vibd_config_parse("b", qbase, strlen(qbase), b, &f->probs), VIB_OK);
+    assert_true(vibd_channel_config_same(a, &a->channels[0], b, &b->channels[0]));
     free(a);
     free(b);
 }
@@ -770,6 +987,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_every_key, setup, teardown),
         cmocka_unit_test_setup_teardown(test_defaults, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_quality_keys, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_quality_bad, setup, teardown),
         cmocka_unit_test_setup_teardown(test_syntax, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bytes, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sections, setup, teardown),

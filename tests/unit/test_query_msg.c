@@ -1,5 +1,5 @@
 /* Query requests: every command parsed, every missing, wrong-typed and extra
- * argument with its message, garbage, a 16 MiB request, random bytes; and
+ * argument with its message (damping's signal included), garbage, a 16 MiB request, random bytes; and
  * the reply envelope's exact bytes. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -50,6 +50,56 @@ static void test_valid_commands(void **state)
     assert_int_equal(q.cmd, VIB_QUERY_RESET);
     assert_string_equal(q.channel, "hub_z");
     assert_string_equal(vib_query_cmd_name(VIB_QUERY_REPLAY), "replay");
+    assert_false(q.signal);
+}
+
+static void test_damping(void **state)
+{
+    (void)state;
+    vib_query q;
+    vib_error err = {0};
+    assert_int_equal(parse("{\"cmd\":\"damping\",\"channel\":\"hub_z\"}", &q, &err), VIB_OK);
+    assert_int_equal(q.cmd, VIB_QUERY_DAMPING);
+    assert_string_equal(q.channel, "hub_z");
+    assert_false(q.signal);
+    assert_int_equal(parse("{\"signal\":true,\"cmd\":\"damping\",\"channel\":\"a.b\"}", &q, &err),
+                     VIB_OK);
+    assert_int_equal(q.cmd, VIB_QUERY_DAMPING);
+    assert_string_equal(q.channel, "a.b");
+    assert_true(q.signal);
+    assert_int_equal(parse("{\"cmd\":\"damping\",\"channel\":\"x\",\"signal\":false}", &q, &err),
+                     VIB_OK);
+    assert_false(q.signal);
+    assert_string_equal(vib_query_cmd_name(VIB_QUERY_DAMPING), "damping");
+
+    expect_fail("{\"cmd\":\"damping\"}", VIB_EINVAL, "damping: missing argument 'channel'");
+    expect_fail("{\"cmd\":\"damping\",\"signal\":true}", VIB_EINVAL,
+                "damping: missing argument 'channel'");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":7}", VIB_EINVAL,
+                "damping: channel: expected a string, got an integer");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":[\"x\"]}", VIB_EINVAL,
+                "damping: channel: expected a string, got an array");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"\"}", VIB_EINVAL,
+                "damping: channel is empty: a channel name needs 1 to 64 characters");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"a/b\"}", VIB_EINVAL,
+                "damping: channel = 'a/b': '/' is not allowed in a channel name (it is a topic level)");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"signal\":1}", VIB_EINVAL,
+                "damping: signal: expected true or false, got an integer");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"signal\":\"true\"}", VIB_EINVAL,
+                "damping: signal: expected true or false, got a string");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"signal\":null}", VIB_EINVAL,
+                "damping: signal: expected true or false, got null");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"count\":3}", VIB_EINVAL,
+                "damping: unknown argument 'count' (it takes: channel, signal)");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"signals\":true}", VIB_EINVAL,
+                "damping: unknown argument 'signals' (it takes: channel, signal)");
+    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\",\"signal\":true,\"signal\":false}",
+                VIB_EINVAL, "request: invalid JSON at byte *");
+    /* signal belongs to damping only. */
+    expect_fail("{\"cmd\":\"spectrum\",\"channel\":\"x\",\"signal\":true}", VIB_EINVAL,
+                "spectrum: unknown argument 'signal' (it takes: channel)");
+    expect_fail("{\"cmd\":\"history\",\"channel\":\"x\",\"signal\":true}", VIB_EINVAL,
+                "history: unknown argument 'signal' (it takes: channel, count)");
 }
 
 static void test_replay(void **state)
@@ -94,8 +144,8 @@ static void test_request_errors(void **state)
     expect_fail("{}", VIB_EINVAL, "request has no 'cmd'");
     expect_fail("{\"cmd\":7}", VIB_EINVAL, "cmd: expected a string, got an integer");
     expect_fail("{\"cmd\":\"lsit\"}", VIB_EINVAL, "unknown command 'lsit' (expected list, status, "
-                                                 "spectrum, history, replay or reset)");
-    expect_fail("{\"cmd\":\"damping\",\"channel\":\"x\"}", VIB_EINVAL, "unknown command 'damping'*");
+                                                 "spectrum, history, replay, reset or damping)");
+    expect_fail("{\"cmd\":\"Damping\",\"channel\":\"x\"}", VIB_EINVAL, "unknown command 'Damping'*");
     expect_fail("{\"cmd\":\"a\\nb\"}", VIB_EINVAL, "unknown command 'a\\x0Ab' (expected*");
     /* The error text of a raw garbage token stays printable. */
     vib_query q;
@@ -236,6 +286,7 @@ static void test_random_bytes(void **state)
         "{\"cmd\":\"history\",\"channel\":\"x\",\"count\":10}",
         "{\"cmd\":\"spectrum\",\"channel\":\"accel_x\"}",
         "{\"cmd\":\"replay\",\"path\":\"a/b.wav\",\"pace\":2.5}",
+        "{\"cmd\":\"damping\",\"channel\":\"accel_x\",\"signal\":true}",
     };
     char buf[256];
     int ok = 0;
@@ -246,7 +297,7 @@ static void test_random_bytes(void **state)
             for (size_t i = 0; i < len; i++)
                 buf[i] = (char)next();
         } else {
-            const char *s = seeds[next() % 4];
+            const char *s = seeds[next() % (sizeof seeds / sizeof seeds[0])];
             len = strlen(s);
             memcpy(buf, s, len);
             buf[next() % len] = iter % 2 ? (char)next() : "\"01/.a:{}\\"[next() % 10];
@@ -272,6 +323,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_valid_commands),  cmocka_unit_test(test_replay),
+        cmocka_unit_test(test_damping),
         cmocka_unit_test(test_request_errors),  cmocka_unit_test(test_argument_errors),
         cmocka_unit_test(test_replay_errors),   cmocka_unit_test(test_huge_request),
         cmocka_unit_test(test_replies),         cmocka_unit_test(test_random_bytes),

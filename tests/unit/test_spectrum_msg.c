@@ -122,6 +122,77 @@ static void test_decode_round_trip(void **state)
     json_decref(diag);
 }
 
+/* The result's diagnostics travel in the header: encoded next to dft_check
+ * by vib_diagnostics_to_json, decoded back as the diagnostics object. */
+static void test_diagnostics_round_trip(void **state)
+{
+    (void)state;
+    vib_spectrum_header h = sample_header();
+    h.has_diag = true;
+    vib_alias_diag *a = &h.diag.aliasing;
+    a->v.risk = VIB_RISK_LIKELY;
+    a->v.nreasons = 1;
+    snprintf(a->v.reasons[0], sizeof a->v.reasons[0], "1200 Hz folds to 176 Hz at fs 1024 Hz");
+    a->edge_ratio = 0.25;
+    a->nfolded = 1;
+    a->folded[0] = (vib_alias_fold){1200.0, 176.0};
+    a->rules = VIB_ALIAS_RULE_EXPECTED;
+    h.diag.leakage.v.risk = VIB_RISK_POSSIBLE;
+    h.diag.leakage.peak_offset_bins = 0.25;
+    h.diag.leakage.score = 0.02;
+    h.diag.leakage.end_mismatch = NAN;
+    h.diag.gaps.v.risk = VIB_RISK_NONE;
+    h.diag.gaps.method = VIB_GAP_LS;
+    h.diag.gaps.missing = 0.03;
+    h.diag.gaps.missing_samples = 123;
+    h.diag.gaps.blocks_ls = 2;
+    vib_error err = {0};
+    char *s = vib_spectrum_header_encode_alloc(&h, NULL, NULL, &err);
+    assert_non_null(s);
+    vib_spectrum_header back;
+    json_t *diag = NULL;
+    assert_int_equal(vib_spectrum_header_decode(s, strlen(s), &back, &diag, &err), VIB_OK);
+    assert_non_null(diag);
+    /* dft_check first, as before; then exactly what vib_diagnostics_to_json writes. */
+    assert_non_null(strstr(s, "\"diagnostics\":{\"dft_check\":{\"checked\":2,"));
+    json_t *want = json_object();
+    assert_int_equal(vib_diagnostics_to_json(&h.diag, want, &err), VIB_OK);
+    json_object_set_new(want, "dft_check", json_incref(json_object_get(diag, "dft_check")));
+    assert_true(json_equal(want, diag));
+    json_decref(want);
+    /* The members the protocol promises. */
+    json_t *al = json_object_get(diag, "aliasing"), *lk = json_object_get(diag, "leakage"),
+           *gp = json_object_get(diag, "gaps");
+    assert_true(json_is_object(al) && json_is_object(lk) && json_is_object(gp));
+    assert_string_equal(json_string_value(json_object_get(al, "risk")), "likely");
+    assert_string_equal(json_string_value(json_array_get(json_object_get(al, "reasons"), 0)),
+                        "1200 Hz folds to 176 Hz at fs 1024 Hz");
+    json_t *fold = json_array_get(json_object_get(al, "folded"), 0);
+    assert_true(json_number_value(json_object_get(fold, "expect_hz")) == 1200.0);
+    assert_true(json_number_value(json_object_get(fold, "appears_hz")) == 176.0);
+    assert_string_equal(json_string_value(json_object_get(lk, "risk")), "possible");
+    assert_true(json_is_null(json_object_get(lk, "end_mismatch")));
+    assert_string_equal(json_string_value(json_object_get(gp, "method")), "ls");
+    assert_int_equal(json_integer_value(json_object_get(gp, "missing_samples")), 123);
+    /* The decoder hands the object back; the struct stays without. */
+    assert_false(back.has_diag);
+    assert_int_equal(back.dft_checked, 2);
+    /* Re-encoding the decoded header with that object gives the same bytes. */
+    char *again = vib_spectrum_header_encode_alloc(&back, diag, NULL, &err);
+    assert_non_null(again);
+    assert_string_equal(again, s);
+    free(again);
+    /* A member of the extra object replaces the header's own of that name. */
+    json_t *extra = json_pack("{s:{s:s}}", "gaps", "risk", "x");
+    again = vib_spectrum_header_encode_alloc(&h, extra, NULL, &err);
+    assert_non_null(again);
+    assert_non_null(strstr(again, "\"gaps\":{\"risk\":\"x\"}"));
+    free(again);
+    json_decref(extra);
+    json_decref(diag);
+    free(s);
+}
+
 static char edited[4096];
 /* expected with the first from replaced by to. */
 static const char *with(const char *from, const char *to)
@@ -237,10 +308,27 @@ static void test_from_analyzer_result(void **state)
     assert_float_equal(h->peaks[0].freq_hz, 2.0, 1e-9);
     assert_int_equal(h->dft_checked, 0);
     assert_true(isnan(h->dft_max_rel_err));
+    assert_false(h->has_diag);   /* diagnostics off in this config */
     char *s = vib_spectrum_header_encode_alloc(h, NULL, NULL, &err);
     assert_non_null(s);
     assert_non_null(strstr(s, "\"t_start\":1000.0,\"t_end\":1002.0,\"fs\":8.0,\"n\":8,"
                               "\"lines\":5,\"df\":1.0,\"window\":\"hann\",\"enbw_hz\":1.5"));
+    free(s);
+    vib_analyzer_destroy(c.an);
+
+    /* With diagnostics on, the header carries the result's. */
+    cfg.diagnostics = true;
+    vib_diag_config_defaults(&cfg.diag);
+    c = (capture){.an = vib_analyzer_create(&cfg, &err)};
+    assert_non_null(c.an);
+    vib_analyzer_push(c.an, x, 16, 1, on_result, &c);
+    assert_int_equal(c.calls, 1);
+    assert_int_equal(c.rc, VIB_OK);
+    assert_true(c.h.has_diag);
+    s = vib_spectrum_header_encode_alloc(&c.h, NULL, NULL, &err);
+    assert_non_null(s);
+    assert_non_null(strstr(s, "\"aliasing\":{"));
+    assert_non_null(strstr(s, "\"gaps\":{"));
     free(s);
     vib_analyzer_destroy(c.an);
 }
@@ -333,6 +421,7 @@ int main(void)
         cmocka_unit_test(test_encode_exact_bytes),
         cmocka_unit_test(test_encode_extra_diagnostics),
         cmocka_unit_test(test_decode_round_trip),
+        cmocka_unit_test(test_diagnostics_round_trip),
         cmocka_unit_test(test_decode_errors),
         cmocka_unit_test(test_from_analyzer_result),
         cmocka_unit_test(test_payload_and_topic),
