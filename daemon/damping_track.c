@@ -29,6 +29,9 @@ struct vibd_damping_track {
     double sig_offset;                /* the pre-trigger mean the lib removed (added back) */
     double sig_t;                     /* its absolute time, s */
     bool have_sig;
+    /* The latest event's picked peaks, one {peak_t, peak_v} per mode, for
+     * plots (the reply with the signal carries them). */
+    json_t *sig_peaks;
     /* Set for the duration of a push. */
     double t_origin;
     vibd_publisher *pub;
@@ -89,6 +92,7 @@ void vibd_damping_track_destroy(vibd_damping_track *t)
         return;
     for (unsigned i = 0; i < VIBD_DAMPING_EVENTS; i++)
         json_decref(t->ring[i]);
+    json_decref(t->sig_peaks);
     vib_damping_destroy(t->det);
     free(t->sig);
     free(t);
@@ -110,6 +114,29 @@ static json_t *event_header(const vibd_damping_track *t, const vib_damping_event
         return NULL;
     }
     return h;
+}
+
+/* [{peak_t: [s from the event start], peak_v: [...]}] per mode; NULL when out
+ * of memory. */
+static json_t *peaks_json(const vib_damping_event *ev)
+{
+    json_t *modes = json_array();
+    if (!modes)
+        return NULL;
+    for (size_t m = 0; m < ev->nmodes; m++) {
+        const vib_damping_mode *md = &ev->modes[m];
+        json_t *pt = json_array(), *pv = json_array(), *o = json_object();
+        int bad = !pt || !pv || !o;
+        for (size_t i = 0; !bad && i < md->npeaks; i++)
+            bad = json_array_append_new(pt, vib_json_number(md->peak_t[i])) ||
+                  json_array_append_new(pv, vib_json_number(md->peak_v[i]));
+        if (bad || json_object_set_new(o, "peak_t", pt) || json_object_set_new(o, "peak_v", pv) ||
+            json_array_append_new(modes, o)) {
+            json_decref(modes);
+            return NULL;
+        }
+    }
+    return modes;
 }
 
 static void on_event(void *ctx, const vib_damping_event *ev)
@@ -146,6 +173,8 @@ static void on_event(void *ctx, const vib_damping_event *ev)
     t->sig_start = ev->start_sample;
     t->sig_t = t->t_origin + (double)ev->start_sample / t->fs;
     t->have_sig = true;
+    json_decref(t->sig_peaks);
+    t->sig_peaks = peaks_json(ev);   /* NULL when out of memory: the reply goes without */
 }
 
 void vibd_damping_track_push(vibd_damping_track *t, const double *x, size_t count,
@@ -257,7 +286,20 @@ json_t *vibd_damping_track_json(const vibd_damping_track *t, bool signal)
         goto fail;
     }
     events = NULL;
-    if (json_object_set(o, "latest", latest ? latest : json_null()))
+    /* With the signal, the latest event's modes carry their picked peaks
+     * (peak_t, peak_v): a copy, the ring and the PUB headers stay lean. */
+    json_t *latest_out = latest ? json_incref(latest) : json_null();
+    if (signal && latest && t->sig_peaks) {
+        json_decref(latest_out);
+        latest_out = json_deep_copy(latest);
+        json_t *modes = latest_out ? json_object_get(latest_out, "modes") : NULL;
+        for (size_t i = 0; modes && i < json_array_size(modes); i++) {
+            json_t *pk = json_array_get(t->sig_peaks, i);
+            if (pk && json_object_update(json_array_get(modes, i), pk))
+                break;
+        }
+    }
+    if (!latest_out || json_object_set_new(o, "latest", latest_out))
         goto fail;
     if (json_object_set_new(o, "stats", stats)) {
         stats = NULL;

@@ -36,11 +36,13 @@ void vibd_damping_track_gap(vibd_damping_track *t, uint64_t count);
 /* The reply's members for {"cmd":"damping","channel":...}: "channel",
  * "events" (oldest first, each shaped like the PUB header), "latest" (the
  * newest or null), "stats".  signal: add "signal" {"fs", "start_s",
- * "samples": [...]} of the latest event.  A new object, NULL when out of
- * memory. */
+ * "samples": [...]} of the latest event, whose modes in "latest" then also
+ * carry their picked peaks ("peak_t" s from the event start, "peak_v").  A
+ * new object, NULL when out of memory. */
 json_t *vibd_damping_track_json(const vibd_damping_track *t, bool signal);
 
-/* For status: events, triggers, rejected. */
+/* For status: events, triggers, rejected, ...; t NULL (no detector): the same
+ * members, all 0. */
 json_t *vibd_damping_track_stats_json(const vibd_damping_track *t);
 
 #endif

@@ -32,6 +32,7 @@ need_pc libzmq libzmq3-dev
 need_pc jansson libjansson-dev
 need_pc inih libinih-dev
 need_pc cairo libcairo2-dev
+need_pc fontconfig libfontconfig1-dev
 if [ "$want" = test ] || [ "$want" = all ]; then
     need_pc cmocka libcmocka-dev
     need_cmd /usr/bin/python3 python3

@@ -207,6 +207,9 @@ def test_python_client(daemon):
     check_mode(got[0])
     d = c.damping("py", signal=True)
     assert d["damping"] == "on" and got[0] in d["events"]
+    # With the signal, the latest event's modes also carry their picked peaks.
+    for m in d["latest"]["modes"]:
+        assert len(m.pop("peak_t")) == len(m.pop("peak_v")) >= m["cycles"]
     assert d["latest"] == d["events"][-1]
     assert isinstance(d["signal"]["samples"], np.ndarray)
     assert len(d["signal"]["samples"]) == d["signal"]["n"]

@@ -214,13 +214,31 @@ static void test_one_decay_published(void **state)
     double *x = record(320, 0.01, 1.0, 1.5, &len, &start);
     vibd_damping_track *t = make("hub_z", 2);
     push_all(t, x, len, 1000.25, pub);
-    json_t *j = vibd_damping_track_json(t, true);
-    assert_non_null(j);
-    json_t *events = json_object_get(j, "events");
+    json_t *plain = vibd_damping_track_json(t, false);
+    assert_non_null(plain);
+    json_t *events = json_object_get(plain, "events");
     assert_int_equal(json_array_size(events), 1);
     json_t *ev = json_array_get(events, 0);
-    assert_true(json_equal(ev, json_object_get(j, "latest")));
+    assert_true(json_equal(ev, json_object_get(plain, "latest")));
     check_event(ev, "hub_z", 1000.25, start, 320, 0.01);
+
+    /* With the signal, the latest event's modes also carry their picked
+     * peaks (for plots): one per fitted cycle at least, decaying, in time
+     * order; without those two members it is the same event. */
+    json_t *j = vibd_damping_track_json(t, true);
+    json_t *lat = json_deep_copy(json_object_get(j, "latest"));
+    json_t *mode = json_array_get(json_object_get(lat, "modes"), 0);
+    json_t *pt = json_object_get(mode, "peak_t"), *pv = json_object_get(mode, "peak_v");
+    assert_true(json_is_array(pt) && json_is_array(pv));
+    assert_int_equal(json_array_size(pt), json_array_size(pv));
+    assert_true(json_array_size(pt) >= (size_t)json_integer_value(json_object_get(mode, "cycles")));
+    size_t np = json_array_size(pt);
+    assert_true(json_real_value(json_array_get(pt, np - 1)) > json_real_value(json_array_get(pt, 0)));
+    assert_true(json_real_value(json_array_get(pv, np - 1)) < json_real_value(json_array_get(pv, 0)));
+    json_object_del(mode, "peak_t");
+    json_object_del(mode, "peak_v");
+    assert_true(json_equal(ev, lat));
+    json_decref(lat);
     assert_int_equal(stat_of(j, "events"), 1);
     assert_int_equal(stat_of(j, "published"), 1);
     assert_int_equal(stat_of(j, "kept"), 1);
@@ -282,6 +300,7 @@ static void test_one_decay_published(void **state)
             fail_msg("signal[%zu] = %.9g, pushed %.9g", i, v, x[first + i]);
     }
     json_decref(j);
+    json_decref(plain);
     free(x);
     vibd_damping_track_destroy(t);
     zmq_close(sub);
