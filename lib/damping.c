@@ -7,9 +7,10 @@
  *         exponential mean with time constant LEVEL_TAU_S); dc likewise of x.
  * Armed (after the warm-up and HOLDOFF_S after an event), a sample with
  * env > decay_trigger * level starts an event: level and dc are frozen, the
- * samples (minus dc) are kept.  The event ends when the largest |x - dc| of
- * each of the last two half-cycles (between sign changes) is below
- * END_FACTOR * level (the noise floor), or when decay_max_s is full.
+ * samples (minus dc) are kept.  The event ends when the largest |x - dc|
+ * over the last cycle (twice the event's mean half-cycle, sign changes
+ * counted between crossings of +-floor/2) is below the noise floor
+ * END_FACTOR * level, or when decay_max_s is full.
  *
  * Analysis (preallocated buffers only): the segment runs from the largest
  * |x| of the event to its end.  Its spectrum with an exponential window
@@ -121,10 +122,10 @@ vib_damping *vib_damping_create(const vib_damping_config *cfg, double fs, vib_er
         return NULL;
     }
     double cap_d = ceil(cfg->decay_max_s * fs);
-    if (cap_d < MIN_SEGMENT * 4 || cap_d > (double)(VIB_DFT_MAX_N / 2)) {
+    if (cap_d < MIN_SEGMENT || cap_d > (double)(VIB_DFT_MAX_N / 2)) {
         vib_fail(err, VIB_ERANGE,
-                 "decay_max_s %g at %g Hz: %.0f samples per event, outside %d..%zu", 
-                 cfg->decay_max_s, fs, cap_d, MIN_SEGMENT * 4, (size_t)(VIB_DFT_MAX_N / 2));
+                 "decay_max_s %g at %g Hz: %.0f samples per event, outside %d..%zu",
+                 cfg->decay_max_s, fs, cap_d, MIN_SEGMENT, (size_t)(VIB_DFT_MAX_N / 2));
         return NULL;
     }
     vib_damping *d = calloc(1, sizeof *d);

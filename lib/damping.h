@@ -19,7 +19,12 @@
  *
  * Everything is allocated at create time (the event buffer holds
  * decay_max_s * fs samples); pushing allocates nothing.  An event is handed
- * to a callback with pointers valid during the call.
+ * to a callback with pointers valid during the call.  The event's start is
+ * the envelope's maximum (the segment analysed), its signal the samples from
+ * there minus the pre-trigger mean (offset), so that a plot can draw the
+ * signal, each mode's picked peaks and its fitted envelope
+ * amp0 exp(-sigma (t - t0)) on one time axis.  The band-pass and the peak
+ * fit are lib/bandpass.h and lib/logdec.h.
  */
 #ifndef VIB_DAMPING_H
 #define VIB_DAMPING_H
@@ -57,19 +62,22 @@ typedef struct {
     double r2;                /* of the fit: the confidence */
     double sigma;             /* decay rate, 1/s: envelope = amp0 * exp(-sigma * (t - t0)) */
     double amp0;              /* fitted envelope at t0 (the first fitted peak), signal unit */
-    double t0;                /* s from the event start */
+    double t0;                /* s from the event start (= peak_t[0]) */
     const char *method;       /* "log_decrement" */
     /* The picked peaks of the band-passed mode (valid during the callback). */
     size_t npeaks;
-    const double *peak_t;     /* s from the event start */
+    const double *peak_t;     /* s from the event start (the first may lie a
+                                 fraction of a sample before it) */
     const double *peak_v;     /* interpolated peak values */
 } vib_damping_mode;
 
+/* One per reported mode, in the same order (by frequency).  zeta, f1_hz and
+ * f2_hz are NaN when a side has no clean -3 dB point. */
 typedef struct {
     double freq_hz;
     double zeta;
     double f1_hz, f2_hz;      /* the interpolated -3 dB points */
-    bool resolution_limited;
+    bool resolution_limited;  /* f2 - f1 under 3 bins of fs / nsignal */
 } vib_half_power;
 
 typedef struct {

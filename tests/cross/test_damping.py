@@ -190,3 +190,15 @@ def test_daemon_channel(tmp_path):
         assert bad.returncode == 1 and "nosuch" in bad.stderr
     finally:
         check_clean_exit(d)
+
+
+def test_dc_offset_int16(tmp_path):
+    """A sensor offset (0.2 FS) and int16 samples: the pre-trigger mean is
+    removed (reported nowhere in the header, the peaks are measured from it)."""
+    fs = 6000
+    x = 0.2 + decays(fs, 5, [(150, 0.015, 0.5, 1.0)], [2.0], 0.5, seed=12)
+    path = write_wav(tmp_path / "dc.wav", fs, x, "int16")
+    events = damping(path)
+    assert len(events) == 1
+    m = events[0]["modes"][0]
+    assert abs(m["zeta"] - 0.015) <= 0.02 * 0.015 and abs(m["fn_hz"] - 150) <= 0.15

@@ -545,7 +545,7 @@ static void test_config_errors(void **state)
     assert_non_null(strstr(err.msg, "damping_floor_db"));
     vib_damping_config_defaults(&c);
     assert_null(vib_damping_create(&c, 0, &err));
-    assert_null(vib_damping_create(&c, 10, &err));          /* 20 samples per event */
+    assert_null(vib_damping_create(&c, 5, &err));           /* 10 samples per event */
     assert_non_null(strstr(err.msg, "decay_max_s"));
 }
 
