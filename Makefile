@@ -16,7 +16,7 @@ endif
 
 CC ?= cc
 PYTHON = /usr/bin/python3
-PKGS = fftw3 sndfile libzmq jansson inih cairo
+PKGS = fftw3 sndfile libzmq jansson inih cairo fontconfig
 
 # pkg-config is asked when a recipe runs (after deps), never while parsing.
 PC_CFLAGS = $(shell pkg-config --cflags $(PKGS))
@@ -24,7 +24,7 @@ PC_LIBS = $(shell pkg-config --libs $(PKGS))
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka)
 
 CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE $(OPT) $(SANFLAGS) \
-             -MMD -MP -Ilib -Iio -Idaemon -Iclients $(PC_CFLAGS) $(CFLAGS)
+             -MMD -MP -Ilib -Iio -Idaemon -Iclients -Ibench $(PC_CFLAGS) $(CFLAGS)
 LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
 
 LIB_SRC = $(wildcard lib/*.c)
@@ -49,7 +49,7 @@ UNIT_BIN = $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
 PROGS = $(BUILD)/vibctl $(BUILD)/vibsend $(BUILD)/vibbench $(BUILD)/vibdemo $(if $(wildcard daemon/main.c),$(BUILD)/vibd)
 
-.PHONY: all deps deps-test deps-vm test test-vm unit cross run bench clean
+.PHONY: all deps deps-test deps-vm deps-fuzz test test-vm unit cross run bench fuzz soak clean
 # Keep test objects: they are intermediate files make would otherwise delete.
 .SECONDARY:
 all: $(BUILD)/libvib.a $(PROGS)
@@ -60,6 +60,8 @@ deps-test:
 	@scripts/deps.sh test
 deps-vm:
 	@scripts/deps.sh vm
+deps-fuzz:
+	@scripts/deps.sh fuzz
 
 $(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
@@ -127,6 +129,18 @@ run: all $(DEMO)
 
 bench: all
 	$(BUILD)/vibbench
+
+# libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined) over the seed
+# corpora in tests/fuzz/corpus/; `make test` replays every corpus file through
+# the same targets built without libFuzzer.
+FUZZ_SECONDS ?= 60
+fuzz: deps-fuzz
+	@tests/fuzz/run.sh fuzz $(FUZZ_SECONDS)
+
+# The long load test (not part of `make test`, which runs a 10 s version).
+SOAK_SECONDS ?= 120
+soak: deps-test all
+	@BUILD=$(BUILD) SOAK_SECONDS=$(SOAK_SECONDS) $(PYTHON) tests/soak/soak.py
 
 clean:
 	rm -rf build build-san

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Installs the Debian 12 packages vibd needs, and only those that are missing.
-# Usage: scripts/deps.sh build|test|vm|all
+# Usage: scripts/deps.sh build|test|vm|fuzz|all
 # (test includes vm: the CAN tests boot Debian's kernel in qemu.)
 # Checks each need (pkg-config module, command or Python import) first, so a
 # machine that has everything runs no apt-get at all.
@@ -48,6 +48,10 @@ if [ "$want" = vm ] || [ "$want" = test ] || [ "$want" = all ]; then
     need_deb busybox-static
     need_cmd canplayer can-utils
     need_cmd ip iproute2
+fi
+if [ "$want" = fuzz ] || [ "$want" = all ]; then
+    need_cmd clang clang
+    need_deb libclang-rt-14-dev
 fi
 
 # pkg-config itself may be missing, which makes every module look missing:

@@ -1,0 +1,9 @@
+/* vibbench's subcommands: each takes its own argv (argv[0] = its name),
+ * prints its table and ends with its `name = value` line; returns the exit
+ * status.  docs/performance.md has what each measures. */
+#ifndef VIB_BENCH_H
+#define VIB_BENCH_H
+
+int bench_dft(int argc, char **argv);
+
+#endif
