@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "analyzer.h"
+#include "common/analysis_opts.h"
 #include "common/numparse.h"
 #include "common/output.h"
 #include "common/progress.h"
@@ -27,11 +28,8 @@
 typedef struct {
     const char *file;
     long channel;                  /* -1: all */
-    vib_analyzer_config an;
-    const char *scale_text;        /* NULL: 1 */
-    const char *unit_text;         /* NULL: the default unit */
+    vibc_analysis_opts analysis;
     vibc_format format;
-    bool counts;
     bool all_lines;
 } options;
 
@@ -55,39 +53,14 @@ static void usage(FILE *out)
 {
     fputs("usage: vibctl analyze FILE [options]\n"
           "  the spectrum of a sound file (WAV, FLAC, AIFF, ... anything libsndfile reads)\n\n"
-          "  --channel I      analyse channel I only (0-based); default every channel\n"
-          "  --n N            block length, 2..16777216 (default 4096)\n"
-          "  --window W       rectangular|boxcar, hann, hamming, blackman, blackmanharris,\n"
-          "                   nuttall, flattop, hft95, exponential[:F], force[:W]\n"
-          "                   [,symmetric] (default hann)\n"
-          "  --overlap F      fraction of a block shared with the next, [0, 1) (default 0.5)\n"
-          "  --scaling S      amplitude, rms, power, psd, asd (default psd)\n"
-          "  --average MODE   none, linear, linear:K, exp:K, peak:K (default linear: all blocks)\n"
-          "  --detrend D      none, mean, linear (default none)\n"
-          "  --peaks K        peaks to report, 0..64 (default 5)\n"
-          "  --peak-floor F   ignore peaks below F times the largest value (default 0)\n"
-          "  --scale X[,X..]  multiply samples by X (one per channel, or one for all)\n"
-          "  --unit U[,U..]   the samples' unit after --scale (default FS, full scale;\n"
-          "                   counts with --counts; none with --scale)\n"
-          "  --counts         raw integer counts instead of samples normalised to +-1\n"
-          "  --fftw-check K   verify one transform in K against FFTW (default 0: off)\n"
-          "  --format F       json, csv or table (default json)\n"
-          "  --spectrum       table format: list every line, not only the peaks\n"
-          "  --help           this text\n"
-          "diagnostics (docs/diagnostics.md; on by default):\n"
-          "  --expect-hz F[,F...]  expected excitation frequencies, Hz (aliasing rule 1)\n"
-          "  --sensor-bw-hz F  the sensor's bandwidth, Hz (aliasing rule 3)\n"
-          "  --aa-filter-hz F  the anti-alias filter's cutoff, Hz (aliasing rule 3)\n"
-          "  --alias-edge F   the top band starts at F fs/2 (default 0.8)\n"
-          "  --alias-edge-ratio F  top-band power share above F: possible (default 0.05)\n"
-          "  --alias-peak-rel F  aliasing peaks hold F times the largest line (default 0.001)\n"
-          "  --leakage-possible F, --leakage-likely F  leakage score thresholds\n"
-          "                   (default 0.01, 0.05)\n"
-          "  --leakage-tone-rel F  a tone's line holds F times the median line (default 100)\n"
-          "  --max-missing F  blocks missing more than this fraction are skipped (default 0.2)\n"
-          "  --gap-energy-likely F  fitted blocks losing more window energy: likely (0.1)\n"
-          "  --no-diagnostics don't evaluate them\n",
+          "  --channel I      analyse channel I only (0-based); default every channel\n",
           out);
+    fputs(vibc_analysis_opts_help, out);
+    fputs("  --format F       json, csv or table (default json)\n"
+          "  --spectrum       table format: list every line, not only the peaks\n"
+          "  --help           this text\n",
+          out);
+    fputs(vibc_analysis_diag_help, out);
 }
 
 /* Exit statuses: 2 for a bad command line, 1 for a file or data problem. */
@@ -110,125 +83,24 @@ static void set_defaults(options *o)
 {
     memset(o, 0, sizeof *o);
     o->channel = -1;
-    o->an.spectrum.n = 4096;
-    o->an.spectrum.window.kind = VIB_WINDOW_HANN;
-    o->an.spectrum.scaling = VIB_SCALING_PSD;
-    o->an.spectrum.detrend = VIB_DETREND_NONE;
-    o->an.overlap = 0.5;
-    o->an.average.mode = VIB_AVG_LINEAR;
-    o->an.average.k = 0;
-    o->an.peaks = 5;
-    o->an.diagnostics = true;
-    vib_diag_config_defaults(&o->an.diag);
+    vibc_analysis_opts_defaults(&o->analysis);
     o->format = VIBC_FORMAT_JSON;
-}
-
-/* "F[,F...]" -> the expected frequencies. */
-static int parse_expect(const char *val, vib_diag_config *d, vib_error *err)
-{
-    d->nexpect = 0;
-    const char *p = val;
-    for (;;) {
-        const char *end = strchr(p, ',');
-        size_t len = end ? (size_t)(end - p) : strlen(p);
-        char text[64];
-        if (len >= sizeof text)
-            return vib_fail(err, VIB_EINVAL, "--expect-hz '%s': an entry longer than %zu "
-                            "characters", val, sizeof text - 1);
-        memcpy(text, p, len);
-        text[len] = 0;
-        if (d->nexpect >= VIB_DIAG_MAX_EXPECT)
-            return vib_fail(err, VIB_ERANGE, "--expect-hz '%s': more than %d frequencies", val,
-                            VIB_DIAG_MAX_EXPECT);
-        double f;
-        if (vibc_parse_double("--expect-hz", text, &f, err))
-            return err->code;
-        if (!(f > 0))
-            return vib_fail(err, VIB_ERANGE, "--expect-hz %s: must be positive", text);
-        d->expect_hz[d->nexpect++] = f;
-        if (!end)
-            return VIB_OK;
-        p = end + 1;
-    }
-}
-
-/* The diagnostics options that take one number: name -> field. */
-static double *diag_field(vib_diag_config *d, const char *name)
-{
-    static const struct {
-        const char *name;
-        size_t offset;
-    } fields[] = {
-        {"--sensor-bw-hz", offsetof(vib_diag_config, sensor_bw_hz)},
-        {"--aa-filter-hz", offsetof(vib_diag_config, aa_filter_hz)},
-        {"--alias-edge", offsetof(vib_diag_config, alias_edge)},
-        {"--alias-edge-ratio", offsetof(vib_diag_config, alias_edge_ratio)},
-        {"--alias-peak-rel", offsetof(vib_diag_config, alias_peak_rel)},
-        {"--leakage-possible", offsetof(vib_diag_config, leakage_possible)},
-        {"--leakage-likely", offsetof(vib_diag_config, leakage_likely)},
-        {"--leakage-tone-rel", offsetof(vib_diag_config, leakage_tone_rel)},
-        {"--max-missing", offsetof(vib_diag_config, max_missing)},
-        {"--gap-energy-likely", offsetof(vib_diag_config, gap_energy_likely)},
-    };
-    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++)
-        if (!strcmp(name, fields[i].name))
-            return (double *)((char *)d + fields[i].offset);
-    return NULL;
 }
 
 /* One option with its value; "--name value" and "--name=value" both work. */
 static int apply_option(options *o, const char *name, const char *val, vib_error *err)
 {
     size_t v;
+    int r;
     if (!strcmp(name, "--channel")) {
         if (vibc_parse_size("--channel", val, 0, 65535, &v, err))
             return err->code;
         o->channel = (long)v;
-    } else if (!strcmp(name, "--n")) {
-        if (vibc_parse_size("--n", val, 2, VIB_DFT_MAX_N, &o->an.spectrum.n, err))
-            return err->code;
-    } else if (!strcmp(name, "--window")) {
-        if (vib_window_parse(val, &o->an.spectrum.window, err))
-            return err->code;
-    } else if (!strcmp(name, "--overlap")) {
-        if (vibc_parse_double("--overlap", val, &o->an.overlap, err))
-            return err->code;
-        if (!(o->an.overlap >= 0 && o->an.overlap < 1))
-            return vib_fail(err, VIB_ERANGE, "--overlap %s: outside [0, 1)", val);
-    } else if (!strcmp(name, "--scaling")) {
-        if (vib_scaling_parse(val, &o->an.spectrum.scaling, err))
-            return err->code;
-    } else if (!strcmp(name, "--average")) {
-        if (vib_avg_parse(val, &o->an.average, err))
-            return err->code;
-    } else if (!strcmp(name, "--detrend")) {
-        if (vib_detrend_parse(val, &o->an.spectrum.detrend, err))
-            return err->code;
-    } else if (!strcmp(name, "--peaks")) {
-        if (vibc_parse_size("--peaks", val, 0, VIB_MAX_PEAKS, &o->an.peaks, err))
-            return err->code;
-    } else if (!strcmp(name, "--peak-floor")) {
-        if (vibc_parse_double("--peak-floor", val, &o->an.peak_floor_rel, err))
-            return err->code;
-        if (!(o->an.peak_floor_rel >= 0 && o->an.peak_floor_rel <= 1))
-            return vib_fail(err, VIB_ERANGE, "--peak-floor %s: outside [0, 1]", val);
-    } else if (!strcmp(name, "--fftw-check")) {
-        if (vibc_parse_size("--fftw-check", val, 0, 1000000000, &v, err))
-            return err->code;
-        o->an.fftw_check = (unsigned)v;
-    } else if (!strcmp(name, "--scale")) {
-        o->scale_text = val;
-    } else if (!strcmp(name, "--unit")) {
-        o->unit_text = val;
     } else if (!strcmp(name, "--format")) {
         if (vibc_format_parse(val, &o->format, err))
             return err->code;
-    } else if (!strcmp(name, "--expect-hz")) {
-        if (parse_expect(val, &o->an.diag, err))
-            return err->code;
-    } else if (diag_field(&o->an.diag, name)) {
-        if (vibc_parse_double(name, val, diag_field(&o->an.diag, name), err))
-            return err->code;
+    } else if ((r = vibc_analysis_opt(&o->analysis, name, val, err)) != 0) {
+        return r < 0 ? r : VIB_OK;
     } else {
         return vib_fail(err, VIB_EINVAL, "unknown option '%s' (try 'vibctl analyze --help')",
                         name);
@@ -247,16 +119,10 @@ static int parse_args(int argc, char **argv, options *o)
             usage(stdout);
             return 0;
         }
-        if (!strcmp(arg, "--counts")) {
-            o->counts = true;
+        if (vibc_analysis_flag(&o->analysis, arg))
             continue;
-        }
         if (!strcmp(arg, "--spectrum")) {
             o->all_lines = true;
-            continue;
-        }
-        if (!strcmp(arg, "--no-diagnostics")) {
-            o->an.diagnostics = false;
             continue;
         }
         if (strncmp(arg, "--", 2) || !arg[2]) {
@@ -282,32 +148,9 @@ static int parse_args(int argc, char **argv, options *o)
     }
     if (!o->file)
         return fail("no file given (usage: vibctl analyze FILE [options]; try --help)");
-    if (vib_diag_config_check(&o->an.diag, &err))
-        return fail("diagnostics option: %s", err.msg);
+    if (vibc_analysis_opts_check(&o->analysis, &err))
+        return fail("%s", err.msg);
     return -1;
-}
-
-/* "a,b,c" -> the entry for channel ch: one entry applies to every channel. */
-static int list_entry(const char *opt, const char *list, unsigned channels, unsigned ch,
-                      char *out, size_t len, vib_error *err)
-{
-    unsigned entries = 1;
-    for (const char *p = list; *p; p++)
-        entries += *p == ',';
-    if (entries != 1 && entries != channels)
-        return vib_fail(err, VIB_EINVAL, "%s '%s': %u entries for %u channels", opt, list,
-                        entries, channels);
-    const char *start = list;
-    for (unsigned i = 0; entries > 1 && i < ch; i++)
-        start = strchr(start, ',') + 1;
-    const char *end = strchr(start, ',');
-    size_t n = end ? (size_t)(end - start) : strlen(start);
-    if (n >= len)
-        return vib_fail(err, VIB_EINVAL, "%s '%s': an entry longer than %zu characters", opt,
-                        list, len - 1);
-    memcpy(out, start, n);
-    out[n] = 0;
-    return VIB_OK;
 }
 
 static void keep_result(void *ctx, const vib_analyzer_result *res)
@@ -333,24 +176,10 @@ static int setup_job(channel_job *job, unsigned ch, const options *o,
                      const vib_sound_info *info, vib_error *err)
 {
     job->index = ch;
-    job->scale = 1.0;
-    if (o->scale_text) {
-        char text[UNIT_LEN];
-        if (list_entry("--scale", o->scale_text, info->channels, ch, text, sizeof text, err) ||
-            vibc_parse_double("--scale", text, &job->scale, err))
-            return err->code;
-    }
-    if (o->unit_text) {
-        if (list_entry("--unit", o->unit_text, info->channels, ch, job->unit, sizeof job->unit,
-                       err))
-            return err->code;
-    } else {
-        /* Once scaled, the samples are no longer in full scale or counts, and
-         * only the user knows their unit. */
-        const char *unit = o->scale_text ? "" : o->counts ? "counts" : "FS";
-        snprintf(job->unit, sizeof job->unit, "%s", unit);
-    }
-    vib_analyzer_config cfg = o->an;
+    if (vibc_analysis_channel(&o->analysis, info->channels, ch, &job->scale, job->unit,
+                              sizeof job->unit, err))
+        return err->code;
+    vib_analyzer_config cfg = o->analysis.an;
     cfg.spectrum.fs = info->fs;
     job->an = vib_analyzer_create(&cfg, err);
     if (!job->an)
@@ -512,9 +341,9 @@ static int check_sizes(const options *o, const vib_sound_info *info, vib_error *
         return vib_fail(err, VIB_ERANGE, "--channel %ld: %s has %u channel%s (0..%u)",
                         o->channel, o->file, info->channels, info->channels == 1 ? "" : "s",
                         info->channels - 1);
-    if (o->an.spectrum.n > info->frames)
+    if (o->analysis.an.spectrum.n > info->frames)
         return vib_fail(err, VIB_ERANGE, "--n %zu: longer than %s (%llu frames)",
-                        o->an.spectrum.n, o->file, (unsigned long long)info->frames);
+                        o->analysis.an.spectrum.n, o->file, (unsigned long long)info->frames);
     return VIB_OK;
 }
 
@@ -528,7 +357,7 @@ int vibctl_analyze(int argc, char **argv)
     vib_error err = {0};
     channel_job *jobs = NULL;
     unsigned njobs = 0;
-    vib_sound *snd = vib_sound_open(o.file, o.counts, true, &err);
+    vib_sound *snd = vib_sound_open(o.file, o.analysis.counts, true, &err);
     if (!snd) {
         fprintf(stderr, "vibctl analyze: %s\n", err.msg);
         return EXIT_DATA;

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include <cairo.h>
+#include <fontconfig/fontconfig.h>
 #include <jansson.h>
 
 #include "channel_name.h"
@@ -87,8 +88,7 @@ static int fail(int status, const char *fmt, ...)
     return status;
 }
 
-static const char *const flags[] = {"--logx", "--db", "--logy", "--waterfall", "--counts",
-                                    "--help", "-h"};
+static const char *const flags[] = {"--logx", "--db", "--logy", "--waterfall", "--help", "-h"};
 static const char *const own_values[] = {"-o", "--output", "--size", "--emit-layout", "--fmin",
                                          "--fmax", "--db-range", "-n", "--count", "--event",
                                          "--bins", "--floor-db", "-e", "--endpoint",
@@ -198,7 +198,7 @@ static int parse(int argc, char **argv, options *o)
         const char *val, *name = option_name(argv[i], buf, sizeof buf, &val);
         if (!strcmp(name, "--help") || !strcmp(name, "-h")) {
             fputs(usage_text, stdout);
-            fputs(plot_file_opts_help, stdout);
+            plot_file_opts_help(stdout);
             return 0;
         }
         if (name[0] == '-' && name[1]) {
@@ -250,7 +250,10 @@ static int parse(int argc, char **argv, options *o)
         const char *val, *name = option_name(argv[i], buf, sizeof buf, &val);
         if (!(name[0] == '-' && name[1]))
             continue;
-        if (IN(name, flags)) {
+        /* An analysis flag is applied before its value is refused: the
+         * error ends the command all the same. */
+        bool analysis_flag = vibc_analysis_flag(&o->file.analysis, name);
+        if (analysis_flag || IN(name, flags)) {
             if (val)
                 return fail(EXIT_USAGE, "%s takes no value", name);
             if (!strcmp(name, "--logx"))
@@ -261,10 +264,10 @@ static int parse(int argc, char **argv, options *o)
                 o->sp.logy = true;
             else if (!strcmp(name, "--waterfall"))
                 o->waterfall = true;
-            else if (!strcmp(name, "--counts")) {
-                o->file.counts = true;
+            else if (analysis_flag) {
+                /* named in the daemon plot's error even after valued ones */
                 o->file_opt_used = true;
-                snprintf(o->first_file_opt, sizeof o->first_file_opt, "--counts");
+                snprintf(o->first_file_opt, sizeof o->first_file_opt, "%s", name);
             }
             continue;
         }
@@ -305,6 +308,8 @@ static int parse(int argc, char **argv, options *o)
     if (o->file_opt_used && !o->offline)
         return fail(EXIT_USAGE, "%s is an analysis option of offline plots (a FILE); the daemon "
                     "analyses with its own settings", o->first_file_opt);
+    if (o->offline && vibc_analysis_opts_check(&o->file.analysis, &err))
+        return fail(EXIT_USAGE, "%s", err.msg);
     if (o->kind != KIND_SPECTRUM && o->waterfall)
         return fail(EXIT_USAGE, "--waterfall goes with spectra (plot spectrum CHANNEL or plot "
                     "FILE)");
@@ -415,7 +420,7 @@ static int spectrum_file(options *o)
         plot_file_data_free(&d);
         return fail(EXIT_DATA, "%s", err.msg);
     }
-    const vib_analyzer_config *ac = &o->file.an;
+    const vib_analyzer_config *ac = &o->file.analysis.an;
     for (size_t i = 0; i < d.nch; i++) {
         const plot_file_channel *c = &d.ch[i];
         char title[160], info[320], avg[96], time[96], t1[32], t2[32];
@@ -676,10 +681,6 @@ static int windows(options *o)
     return rc ? fail(EXIT_DATA, "%s", err.msg) : 0;
 }
 
-/* fontconfig comes in with libcairo, not on our link line: declared weak,
- * resolved at run time from cairo's own dependency (NULL if it is absent). */
-extern void FcFini(void) __attribute__((weak));
-
 int vibctl_plot(int argc, char **argv)
 {
     options o;
@@ -695,7 +696,6 @@ int vibctl_plot(int argc, char **argv)
      * life of the process: released here, so that leak checkers see only
      * real leaks. */
     cairo_debug_reset_static_data();
-    if (FcFini)
-        FcFini();
+    FcFini();
     return status;
 }

@@ -6,7 +6,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "common/numparse.h"
 #include "common/progress.h"
 #include "damping.h"
 #include "plot/figure.h"
@@ -113,22 +112,11 @@ static int check_channels(const char *path, const plot_file_opts *o, const vib_s
 static int setup_units(plot_file_channel *c, const plot_file_opts *o, const vib_sound_info *info,
                        vib_error *err)
 {
-    c->scale = 1;
-    if (o->scale_text) {
-        char text[PLOT_UNIT_LEN];
-        if (plot_list_entry("--scale", o->scale_text, info->channels, c->index, text,
-                            sizeof text, err) ||
-            vibc_parse_double("--scale", text, &c->scale, err))
-            return err->code;
-    }
-    if (o->unit_text) {
-        if (plot_list_entry("--unit", o->unit_text, info->channels, c->index, c->unit,
-                            sizeof c->unit, err))
-            return err->code;
-    } else {
-        snprintf(c->unit, sizeof c->unit, "%s", o->scale_text ? "" : o->counts ? "counts" : "FS");
-    }
-    vib_scaling_unit(o->an.spectrum.scaling, c->unit, c->value_unit, sizeof c->value_unit);
+    if (vibc_analysis_channel(&o->analysis, info->channels, c->index, &c->scale, c->unit,
+                              sizeof c->unit, err))
+        return err->code;
+    vib_scaling_unit(o->analysis.an.spectrum.scaling, c->unit, c->value_unit,
+                     sizeof c->value_unit);
     c->fs = info->fs;
     return VIB_OK;
 }
@@ -154,7 +142,7 @@ int plot_file_spectra(const char *path, const plot_file_opts *o, bool waterfall,
 {
     memset(out, 0, sizeof *out);
     out->path = path;
-    vib_sound *snd = vib_sound_open(path, o->counts, true, err);
+    vib_sound *snd = vib_sound_open(path, o->analysis.counts, true, err);
     if (!snd)
         return err->code;
     const vib_sound_info *info = vib_sound_info_of(snd);
@@ -162,9 +150,9 @@ int plot_file_spectra(const char *path, const plot_file_opts *o, bool waterfall,
     out->file_channels = info->channels;
     out->frames = info->frames;
     int rc = check_channels(path, o, info, err);
-    if (rc == VIB_OK && o->an.spectrum.n > info->frames)
-        rc = vib_fail(err, VIB_ERANGE, "--n %zu: longer than %s (%llu frames)", o->an.spectrum.n,
-                      path, (unsigned long long)info->frames);
+    if (rc == VIB_OK && o->analysis.an.spectrum.n > info->frames)
+        rc = vib_fail(err, VIB_ERANGE, "--n %zu: longer than %s (%llu frames)",
+                      o->analysis.an.spectrum.n, path, (unsigned long long)info->frames);
     size_t nch = o->nchannels ? o->nchannels : info->channels;
     job *jobs = NULL;
     if (rc == VIB_OK) {
@@ -175,7 +163,7 @@ int plot_file_spectra(const char *path, const plot_file_opts *o, bool waterfall,
         else
             out->nch = nch;
     }
-    vib_analyzer_config cfg = o->an;
+    vib_analyzer_config cfg = o->analysis.an;
     cfg.spectrum.fs = info->fs;
     if (waterfall)
         cfg.average = (vib_avg_spec){.mode = VIB_AVG_NONE};
@@ -300,7 +288,7 @@ int plot_file_damping(const char *path, const plot_file_opts *o, size_t event_no
 {
     *event = NULL;
     *signal = NULL;
-    vib_sound *snd = vib_sound_open(path, o->counts, true, err);
+    vib_sound *snd = vib_sound_open(path, o->analysis.counts, true, err);
     if (!snd)
         return err->code;
     const vib_sound_info *info = vib_sound_info_of(snd);
