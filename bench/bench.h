@@ -5,5 +5,8 @@
 #define VIB_BENCH_H
 
 int bench_dft(int argc, char **argv);
+int bench_pipeline(int argc, char **argv);
+int bench_daemon(int argc, char **argv);
+int bench_scipy(int argc, char **argv);
 
 #endif

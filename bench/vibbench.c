@@ -14,6 +14,9 @@ typedef struct {
 
 static const bench_cmd cmds[] = {
     {"dft", bench_dft, "own least-squares DFT vs FFTW r2c [N...]"},
+    {"pipeline", bench_pipeline, "analysis pipeline in-process [--threads K] [--sweep]"},
+    {"daemon", bench_daemon, "vibd end to end on loopback [--seconds S] [--realtime S] ..."},
+    {"vs-scipy", bench_scipy, "vibctl analyze vs scipy.signal.welch on a WAV [--seconds S]"},
 };
 
 #define NCMDS (sizeof cmds / sizeof cmds[0])

@@ -20,12 +20,13 @@ static const struct {
     {"reset", vibctl_reset, "CHANNEL   restart the channel's averaging"},
     {"damping", vibctl_damping, "FILE|CHANNEL [options]   free decays: damping by log decrement"},
     {"plot", vibctl_plot, "spectrum CH | FILE | damping CH|FILE | windows  -o OUT.png|svg|pdf"},
+    {"keygen", vibctl_keygen, "NAME   a CURVE key pair: NAME.key and NAME.key_secret"},
 };
 
 /* Options given before the command ("vibctl -e tcp://host:5555 list") are
  * handed to the command after its name, where it parses them. */
 static const char *const leading_options[] = {"-e", "--endpoint", "--publish", "--timeout",
-                                              "--format"};
+                                              "--format", "--curve-key", "--server-key"};
 
 static int leading_option_words(const char *arg)
 {

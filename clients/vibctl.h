@@ -18,5 +18,7 @@ int vibctl_replay(int argc, char **argv);
 int vibctl_reset(int argc, char **argv);
 /* Pictures (PNG, SVG, PDF): remote or offline by its arguments. */
 int vibctl_plot(int argc, char **argv);
+/* CURVE key pairs as ZeroMQ certificate files (offline). */
+int vibctl_keygen(int argc, char **argv);
 
 #endif

@@ -11,6 +11,7 @@
 #include <zmq.h>
 
 #include "channel_name.h"
+#include "common/curve_client.h"
 #include "common/numparse.h"
 #include "common/remote_cmd.h"
 #include "common/spectrum_view.h"
@@ -253,6 +254,11 @@ int vibctl_watch(int argc, char **argv)
     zmq_setsockopt(sock, ZMQ_SUBSCRIBE, topic, strlen(topic));
     /* status too: it tells a silent channel from a missing daemon. */
     zmq_setsockopt(sock, ZMQ_SUBSCRIBE, "status", 6);
+    vib_error cerr;
+    if (vibc_curve_apply(sock, &cerr)) {   /* --curve-key/--server-key */
+        status = vibc_cmd_fail("watch", VIBC_EXIT_USAGE, "%s", cerr.msg);
+        goto out;
+    }
     if (zmq_connect(sock, o.publish) != 0) {
         status = vibc_cmd_fail("watch", VIBC_EXIT_NO_DAEMON, "cannot connect to '%s': %s",
                                o.publish, zmq_strerror(errno));

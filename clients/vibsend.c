@@ -20,6 +20,7 @@
 #include <zmq.h>
 
 #include "channel_name.h"
+#include "common/curve_client.h"
 #include "common/numparse.h"
 #include "common/progress.h"
 #include "common/remote_opts.h"
@@ -45,7 +46,8 @@ typedef struct {
 static void usage(FILE *out)
 {
     fputs("usage: vibsend [-e ENDPOINT] [--pace realtime|max|X] [--block N] [--names a,b,c]\n"
-          "               [--unit U] [--scale X] [--timeout MS] FILE\n"
+          "               [--unit U] [--scale X] [--timeout MS]\n"
+          "               [--curve-key FILE --server-key KEY] FILE\n"
           "  streams FILE's channels (any format libsndfile reads) into vibd's ingest socket\n"
           "  -e, --endpoint E  the daemon's ingest endpoint (default " DEFAULT_INGEST ")\n"
           "  --pace P          realtime (default), max, or a speed factor such as 10\n"
@@ -54,8 +56,10 @@ static void usage(FILE *out)
           "  --unit U          the samples' unit after --scale (default FS: full scale)\n"
           "  --scale X         sample (+-1 full scale) times X = value in U (default 1)\n"
           "  --timeout MS      wait at most MS for the daemon to connect, to take a message\n"
-          "                    and to take the last ones at the end (default 5000)\n"
-          "exit status: 0 delivered, 1 file error or undelivered messages, 2 bad command line\n"
+          "                    and to take the last ones at the end (default 5000)\n",
+          out);
+    fputs(vibc_curve_help, out);
+    fputs("exit status: 0 delivered, 1 file error or undelivered messages, 2 bad command line\n"
           "or no daemon took the samples within the timeout\n",
           out);
 }
@@ -106,6 +110,12 @@ static int parse_args(int argc, char **argv, options *o)
                 return fail(EXIT_USAGE, "%s", err.msg);
         } else if ((r = vibc_opt_value("--scale", argc, argv, &i, &val, &err))) {
             if (r < 0 || vibc_parse_double("--scale", val, &o->scale, &err))
+                return fail(EXIT_USAGE, "%s", err.msg);
+        } else if ((r = vibc_opt_value("--curve-key", argc, argv, &i, &val, &err))) {
+            if (r < 0 || vibc_curve_client_key(val, &err))
+                return fail(EXIT_USAGE, "%s", err.msg);
+        } else if ((r = vibc_opt_value("--server-key", argc, argv, &i, &val, &err))) {
+            if (r < 0 || vibc_curve_server_key(val, &err))
                 return fail(EXIT_USAGE, "%s", err.msg);
         } else if ((r = vibc_opt_value("--timeout", argc, argv, &i, &val, &err))) {
             size_t ms;
@@ -347,6 +357,10 @@ int main(int argc, char **argv)
     zmq_setsockopt(s.sock, ZMQ_IMMEDIATE, &one, sizeof one);
     zmq_setsockopt(s.sock, ZMQ_SNDTIMEO, &o.timeout_ms, sizeof o.timeout_ms);
     zmq_setsockopt(s.sock, ZMQ_LINGER, &o.timeout_ms, sizeof o.timeout_ms);
+    if (vibc_curve_apply(s.sock, &err)) {
+        status = fail(EXIT_USAGE, "%s", err.msg);
+        goto out;
+    }
     if (zmq_connect(s.sock, o.endpoint) != 0) {
         status = fail(EXIT_NO_DAEMON, "cannot connect to '%s': %s", o.endpoint,
                       zmq_strerror(errno));

@@ -154,8 +154,10 @@ void vibd_can_router_frame(vibd_can_router *r, vibd_source *s, const vib_can_fra
         if (res.dropped_frames)
             gap(rt, s, &res, sink);
         vibd_channel *ch = rt->ch;
+        s->acct.samples_in += res.nsamples;
         if (!ch) {
             rt->no_channel += res.nsamples;
+            s->acct.dropped_no_channel += res.nsamples;
             continue;
         }
         if (!ch->have_origin)

@@ -7,8 +7,10 @@
 #include <string.h>
 
 #include "channels.h"
+#include "clock.h"
 #include "log.h"
 #include "msg_json.h"
+#include "recorder.h"
 
 const char *vibd_channel_state_name(vibd_channel_state s)
 {
@@ -133,6 +135,17 @@ static void retire_analyzer(vibd_channel *ch)
     ch->an = NULL;
     vibd_damping_track_destroy(ch->damping);
     ch->damping = NULL;
+}
+
+void vibd_channel_carry_counters(vibd_channel *fresh, vibd_channel *old)
+{
+    retire_analyzer(old);   /* its analysed into the totals, its pending dropped (restart) */
+    vib_analyzer_stats now = {0};
+    if (fresh->an)
+        vib_analyzer_stats_get(fresh->an, &now);
+    if (now.samples_in || fresh->c.samples_in)
+        return;   /* not fresh: nothing carried, nothing counted twice */
+    fresh->c = old->c;
 }
 
 static int make_analyzer(vibd_channel *ch, double fs, vib_error *err)
@@ -322,8 +335,12 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
     ch->hist_next = (ch->hist_next + 1) % ch->hist_cap;
     if (ch->hist_count < ch->hist_cap)
         ch->hist_count++;
-    if (ch->pub)
-        vibd_publisher_spectrum(ch->pub, &slot->header, slot->payload, res->lines * 4);
+    if (ch->pub && vibd_publisher_spectrum(ch->pub, &slot->header, slot->payload,
+                                           res->lines * 4) == 0 && ch->arrived > 0) {
+        uint64_t us = vibd_latency_us(ch->arrived, vibd_clock_mono());
+        vibd_latency_add(&ch->latency, us);
+        vibd_publisher_latency_add(ch->pub, us);
+    }
     alerts(ch, &slot->header);
 }
 
@@ -334,6 +351,11 @@ void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t s
     if (!ch->an) {
         ch->c.dropped_no_analyzer += count;
         return;
+    }
+    if (ch->rec) {
+        double t;
+        vibd_recorder_push(ch->rec, ch->rec_col, ch->fs, ch->unit,
+                           vibd_channel_next_time(ch, &t) ? t : NAN, x, count, stride);
     }
     ch->pub = pub;
     vib_analyzer_push(ch->an, x, count, stride, on_result, ch);
@@ -356,6 +378,8 @@ void vibd_channel_push_gap(vibd_channel *ch, uint64_t positions, vibd_publisher 
                  VIBD_GAP_MAX_S);
         positions = (uint64_t)cap;
     }
+    if (ch->rec)
+        vibd_recorder_gap(ch->rec, ch->rec_col, positions);
     ch->pub = pub;
     vib_analyzer_push_gap(ch->an, positions, on_result, ch);
     ch->pub = NULL;
@@ -496,7 +520,11 @@ json_t *vibd_channel_status_json(const vibd_channel *ch)
            set_u64(o, "errors", ch->c.errors) |
            json_object_set_new(o, "last_error",
                                ch->last_error[0] ? json_string(ch->last_error) : json_null()) |
-           json_object_set_new(o, "dft_check", dft);
+           json_object_set_new(o, "recording", ch->rec ? vibd_recorder_status_json(ch->rec,
+                                                                                   ch->rec_col)
+                                                       : json_null()) |
+           json_object_set_new(o, "dft_check", dft) |
+           json_object_set_new(o, "latency_us", vibd_latency_json(&ch->latency));
     if (bad) {
         json_decref(o);
         return NULL;

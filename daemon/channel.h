@@ -17,7 +17,8 @@
  * peaks of faster channels of the same sensor (rule 4) before it is
  * published; a change of risk of a diagnostic is published as
  * "alert/<channel>" and logged.  Damping (when on): a vibd_damping_track is
- * fed the same samples and gaps. */
+ * fed the same samples and gaps.  Recording (when on): its recorder gets
+ * every pushed sample as calibrated, before analysis, and every gap. */
 #ifndef VIBD_CHANNEL_H
 #define VIBD_CHANNEL_H
 
@@ -31,6 +32,7 @@
 #include "config.h"
 #include "damping_track.h"
 #include "ingest_msg.h"
+#include "latency.h"
 #include "publisher.h"
 #include "spectrum_msg.h"
 
@@ -96,6 +98,11 @@ typedef struct vibd_channel {
     vibd_damping_track *damping;      /* NULL: damping off, fs not known, or it failed */
     char damping_error[VIBD_TEXT_LEN];/* why the damping track could not be made, or "" */
     vib_risk risk[VIBD_DIAG_KINDS];   /* last published risk of each diagnostic */
+    struct vibd_recorder *rec;        /* its recording (recorders.h), or NULL */
+    size_t rec_col;                   /*   its column there */
+    double arrived;                   /* mono s: receipt of the ingest message being pushed
+                                         (0: the samples came some other way) */
+    vibd_latency latency;             /* arrived -> spectrum sent (latency.h) */
 } vibd_channel;
 
 /* fs = 0: not known yet (the source will tell). */
@@ -135,6 +142,12 @@ vibd_damping_track *vibd_channel_damping(const vibd_channel *ch);
 
 /* Samples lost before the analyzer (no analyzer, ...): counted by reason. */
 void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples);
+
+/* A channel made afresh for old (its settings changed on SIGHUP) takes over
+ * its counters, so that they only grow: old's analysis is retired (its
+ * pending samples counted as dropped "restart").  fresh must not have taken
+ * samples yet. */
+void vibd_channel_carry_counters(vibd_channel *fresh, vibd_channel *old);
 
 /* Restart averaging (query reset). */
 void vibd_channel_reset(vibd_channel *ch);

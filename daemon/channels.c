@@ -131,6 +131,7 @@ size_t vibd_channels_apply(vibd_channels *r, const vibd_config *old, const vibd_
              * source, scale and unit may differ, so start it afresh. */
             vibd_channel *fresh = create_configured(cfg, nc, &err);
             if (fresh) {
+                vibd_channel_carry_counters(fresh, ch);   /* counters only grow */
                 fresh->seq = ch->seq;   /* subscribers see seq go on, not back */
                 /* alerts say what changed for subscribers: from the risks they saw */
                 memcpy(fresh->risk, ch->risk, sizeof fresh->risk);

@@ -432,6 +432,38 @@ static const char *daemon_hint(interp *it, const vibd_ini_section *sec, const ch
            "log_level)";
 }
 
+/* curve_secret_key_file and curve_clients_dir (both or neither: the files
+ * themselves are read when the daemon starts, and by --check), user. */
+static void daemon_security(interp *it, const vibd_ini_section *sec, vibd_daemon_config *d)
+{
+    bool has_secret = get_text(it, sec, "curve_secret_key_file", d->curve_secret_key_file,
+                               sizeof d->curve_secret_key_file);
+    bool has_clients = get_text(it, sec, "curve_clients_dir", d->curve_clients_dir,
+                                sizeof d->curve_clients_dir);
+    if (has_secret != has_clients) {
+        vibd_ini_entry *e = take(it, sec, has_secret ? "curve_secret_key_file"
+                                                     : "curve_clients_dir");
+        if (e)
+            bad(it, sec, e, "CURVE needs both curve_secret_key_file and curve_clients_dir");
+        d->curve_secret_key_file[0] = d->curve_clients_dir[0] = 0;
+    }
+    vibd_ini_entry *e = take(it, sec, "user");
+    if (e) {
+        size_t n = strlen(e->value);
+        bool ok = n > 0 && n <= VIBD_NAME_MAX && e->value[0] != '-';
+        for (size_t i = 0; ok && i < n; i++) {
+            unsigned char c = (unsigned char)e->value[i];
+            ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                 c == '_' || c == '-' || c == '.';
+        }
+        if (!ok)
+            bad(it, sec, e, "not a user name ([A-Za-z0-9_.-], at most %d, not starting with -)",
+                VIBD_NAME_MAX);
+        else
+            memcpy(d->user, e->value, n + 1);
+    }
+}
+
 static void do_daemon(interp *it, const vibd_ini_section *sec)
 {
     vibd_daemon_config *d = &it->cfg->daemon;
@@ -466,7 +498,44 @@ static void do_daemon(interp *it, const vibd_ini_section *sec)
         if (!ok)
             bad(it, sec, e, "not a log level (error, warning, info, debug)");
     }
+    daemon_security(it, sec, d);
     report_unused(it, sec, daemon_hint, NULL);
+}
+
+/* ---- record keys of [channel] and [source] (daemon/recorder.h) ---------- */
+
+static void get_record(interp *it, const vibd_ini_section *sec, vibd_record_config *r)
+{
+    *r = (vibd_record_config){.format = VIBD_REC_WAV, .rotate_s = VIBD_RECORD_ROTATE_S,
+                              .flush_s = VIBD_RECORD_FLUSH_S};
+    get_bool(it, sec, "record", &r->on);
+    vibd_ini_entry *e = take(it, sec, "record_format");
+    if (e && (!strcmp(e->value, "wav") || !strcmp(e->value, "flac")))
+        r->format = e->value[0] == 'w' ? VIBD_REC_WAV : VIBD_REC_FLAC;
+    else if (e)
+        bad(it, sec, e, "not a recording format (wav: 32-bit float, flac: 24-bit)");
+    e = take(it, sec, "record_dir");
+    if (e && !e->value[0])
+        bad(it, sec, e, "empty value (leave record_dir out for the recordings directory)");
+    else if (e)
+        copy_text(r->dir, sizeof r->dir, e->value);
+    if ((e = take(it, sec, "record_rotate_s")))
+        get_ranged(it, sec, e, 1, false, 31622400, false, &r->rotate_s);
+    if ((e = take(it, sec, "record_flush_s")))
+        get_ranged(it, sec, e, 0.01, false, 60, false, &r->flush_s);
+    if ((e = take(it, sec, "record_full_scale")))
+        get_ranged(it, sec, e, 0, true, 1e12, false, &r->full_scale);
+    if (r->flush_s > r->rotate_s)
+        vibd_problem_add(it->probs, it->file, sec->line, sec->label,
+                         "record_flush_s = %g above record_rotate_s = %g", r->flush_s,
+                         r->rotate_s);
+}
+
+bool vibd_record_config_same(const vibd_record_config *a, const vibd_record_config *b)
+{
+    return a->on == b->on && a->format == b->format && !strcmp(a->dir, b->dir) &&
+           a->rotate_s == b->rotate_s && a->flush_s == b->flush_s &&
+           a->full_scale == b->full_scale;
 }
 
 /* ---- [source NAME] ------------------------------------------------------- */
@@ -583,6 +652,7 @@ static void do_source(interp *it, const vibd_ini_section *sec)
         get_bool(it, sec, "fd", &s->fd);
         break;
     }
+    get_record(it, sec, &s->record);
     report_unused(it, sec, source_hint, s);
 }
 
@@ -751,6 +821,7 @@ static void do_channel(interp *it, const vibd_ini_section *sec)
         bad(it, sec, e, "%s", it->why);
     else if (e && ch->scale == 0.0)
         bad(it, sec, e, "must not be 0");
+    get_record(it, sec, &ch->record);
 
     /* The source, and the keys that depend on its type. */
     e = take(it, sec, "source");
@@ -770,6 +841,10 @@ static void do_channel(interp *it, const vibd_ini_section *sec)
         return;
     }
     ch->source = (size_t)(src - cfg->sources);
+    if (ch->record.on && src->record.on)
+        vibd_problem_add(it->probs, it->file, sec->line, sec->label,
+                         "record = true, but [source %s] (line %d) records all its channels "
+                         "already: set it in one of the two", src->name, src->line);
     unsigned long long u;
     switch (src->type) {
     case VIBD_SOURCE_FILE:
@@ -864,60 +939,11 @@ int vibd_config_load(const char *path, vibd_config *cfg, vibd_config_problems *p
 {
     memset(probs, 0, sizeof *probs);
     vibd_config_defaults(cfg);
-    /* O_NONBLOCK: opening a FIFO must not hang; only regular files are read. */
-    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) {
-        vibd_problem_add(probs, path, 0, NULL, "cannot open: %s", strerror(errno));
+    char *text;
+    size_t len;
+    if (vibd_config_read_file(path, VIBD_CONFIG_MAX_BYTES, &text, &len, probs))
         return VIB_EINVAL;
-    }
-    struct stat st;
-    if (fstat(fd, &st)) {
-        vibd_problem_add(probs, path, 0, NULL, "cannot stat: %s", strerror(errno));
-        close(fd);
-        return VIB_EINVAL;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        vibd_problem_add(probs, path, 0, NULL, "not a regular file%s",
-                         S_ISDIR(st.st_mode) ? " (a directory)" : "");
-        close(fd);
-        return VIB_EINVAL;
-    }
-    if (st.st_size > VIBD_CONFIG_MAX_BYTES) {
-        vibd_problem_add(probs, path, 0, NULL, "larger than %d bytes", VIBD_CONFIG_MAX_BYTES);
-        close(fd);
-        return VIB_EINVAL;
-    }
-    /* One byte more than allowed, to notice a file that grew since fstat. */
-    char *text = malloc(VIBD_CONFIG_MAX_BYTES + 1);
-    size_t len = 0;
-    int rc = VIB_OK;
-    if (!text) {
-        vibd_problem_add(probs, path, 0, NULL, "out of memory");
-        close(fd);
-        return VIB_EINVAL;
-    }
-    for (;;) {
-        ssize_t got = read(fd, text + len, VIBD_CONFIG_MAX_BYTES + 1 - len);
-        if (got < 0 && errno == EINTR)
-            continue;
-        if (got < 0) {
-            vibd_problem_add(probs, path, 0, NULL, "cannot read: %s", strerror(errno));
-            rc = VIB_EINVAL;
-            break;
-        }
-        if (got == 0)
-            break;
-        len += (size_t)got;
-        if (len > VIBD_CONFIG_MAX_BYTES) {
-            vibd_problem_add(probs, path, 0, NULL, "larger than %d bytes",
-                             VIBD_CONFIG_MAX_BYTES);
-            rc = VIB_EINVAL;
-            break;
-        }
-    }
-    close(fd);
-    if (rc == VIB_OK)
-        rc = vibd_config_parse(path, text, len, cfg, probs);
+    int rc = vibd_config_parse(path, text, len, cfg, probs);
     free(text);
     return rc;
 }

@@ -47,6 +47,11 @@ typedef struct {
     char recordings[VIBD_TEXT_SIZE]; /* the only directory replay may read */
     bool auto_channels;
     vibd_log_level log_level;
+    /* CURVE (both or neither; "" = off): the daemon's secret certificate and
+     * the directory of the clients' public ones (daemon/zap.h). */
+    char curve_secret_key_file[VIBD_TEXT_SIZE];
+    char curve_clients_dir[VIBD_TEXT_SIZE];
+    char user[VIBD_NAME_MAX + 1];    /* "" = none: started as root, drop to it */
 } vibd_daemon_config;
 
 /* Analysis settings: the [analysis] defaults, or a channel's effective ones. */
@@ -84,6 +89,22 @@ typedef struct {
 
 typedef enum { VIBD_ZMQ_PULL, VIBD_ZMQ_SUB } vibd_zmq_pattern;
 
+/* Recording (record* keys of [channel] and [source]; daemon/recorder.h). */
+typedef enum { VIBD_REC_WAV, VIBD_REC_FLAC } vibd_record_format;
+
+typedef struct {
+    bool on;                         /* record = true */
+    vibd_record_format format;       /* record_format = wav (float32) | flac (24-bit) */
+    char dir[VIBD_TEXT_SIZE];        /* record_dir; "" = [daemon] recordings; relative:
+                                        under recordings */
+    double rotate_s;                 /* record_rotate_s: a new file every so often */
+    double flush_s;                  /* record_flush_s: written and synced every so often */
+    double full_scale;               /* record_full_scale (flac): 1.0 in the file; 0 = scale */
+} vibd_record_config;
+
+#define VIBD_RECORD_ROTATE_S 3600.0
+#define VIBD_RECORD_FLUSH_S 1.0
+
 typedef struct {
     char name[VIBD_NAME_MAX + 1];
     int line;                        /* of the section header */
@@ -95,6 +116,7 @@ typedef struct {
     vibd_zmq_pattern pattern;        /* zmq */
     char interface[VIBD_NAME_MAX + 1]; /* can */
     bool fd;                         /* can: CAN FD frames enabled */
+    vibd_record_config record;       /* all its channels in one file */
 } vibd_source_config;
 
 typedef struct {
@@ -111,6 +133,7 @@ typedef struct {
     vib_can_mapping can;             /*   the mapping, scale = the channel's scale */
     unsigned can_bytes;              /*   frame bytes the mapping needs */
     vib_can_frame_type can_frame;    /*   frame type with AUTO resolved */
+    vibd_record_config record;       /* this channel alone in a file */
 } vibd_channel_config;
 
 /* Bits of vibd_channel_config.overrides. */
@@ -180,6 +203,10 @@ bool vibd_analysis_same(const vibd_analysis *a, const vibd_analysis *b);
  * Line numbers do not count.  On SIGHUP such channels keep their state. */
 bool vibd_channel_config_same(const vibd_config *a, const vibd_channel_config *ca,
                               const vibd_config *b, const vibd_channel_config *cb);
+
+/* Whether two recording settings are the same (on SIGHUP a recorder whose
+ * settings and channels are unchanged keeps its file). */
+bool vibd_record_config_same(const vibd_record_config *a, const vibd_record_config *b);
 
 /* Analysis settings (a channel's effective ones, or the defaults for a channel
  * created at run time) at sampling rate fs -> an analyzer configuration. */

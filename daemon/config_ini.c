@@ -9,7 +9,9 @@
  * comment, a section nor a key = value pair, and every section header are
  * handled here and handed on to inih as an empty comment.  Leading blanks are
  * removed, so inih never takes an indented line for the continuation of a
- * multi-line value (the config has none).  No inih global is changed. */
+ * multi-line value (the config has none).  No inih global is changed.
+ * Which headers a file may have is a table (vibd_ini_syntax): vibd's here,
+ * the proxy's in proxy_config.c. */
 #include "config_internal.h"
 
 #include <ini.h>
@@ -20,6 +22,7 @@
 #define SKIPPED ((size_t)-2)      /* under a header that was refused */
 
 typedef struct {
+    const vibd_ini_syntax *syn;
     const char *file;
     const char *p;                /* rest of the text */
     size_t left;
@@ -45,20 +48,31 @@ static size_t find_or_comment(const char *s, size_t len, const char *chars)
     return len;
 }
 
-static const vibd_ini_section *find_section(const vibd_ini_doc *doc, vibd_sec_kind kind,
+/* vibd's sections, indexed by vibd_sec_kind (so that type == kind). */
+static const vibd_ini_kind vibd_kinds[] = {
+    [VIBD_SEC_DAEMON] = {"daemon", false, 1},
+    [VIBD_SEC_ANALYSIS] = {"analysis", false, 1},
+    [VIBD_SEC_SOURCE] = {"source", true, VIBD_MAX_SOURCES},
+    [VIBD_SEC_CHANNEL] = {"channel", true, VIBD_MAX_CHANNELS},
+};
+static const vibd_ini_syntax vibd_syntax = {
+    vibd_kinds, sizeof vibd_kinds / sizeof vibd_kinds[0],
+    "[daemon], [analysis], [source NAME], [channel NAME]"};
+
+static const vibd_ini_section *find_section(const vibd_ini_doc *doc, unsigned type,
                                             const char *name)
 {
     for (size_t i = 0; i < doc->nsections; i++)
-        if (doc->sections[i].kind == kind && !strcmp(doc->sections[i].name, name))
+        if (doc->sections[i].type == type && !strcmp(doc->sections[i].name, name))
             return &doc->sections[i];
     return NULL;
 }
 
-static size_t count_kind(const vibd_ini_doc *doc, vibd_sec_kind kind)
+static size_t count_type(const vibd_ini_doc *doc, unsigned type)
 {
     size_t n = 0;
     for (size_t i = 0; i < doc->nsections; i++)
-        n += doc->sections[i].kind == kind;
+        n += doc->sections[i].type == type;
     return n;
 }
 
@@ -78,7 +92,7 @@ static void section_line(reader *r, const char *s, size_t len)
         vibd_problem_add(r->probs, r->file, r->line, NULL, "text after the section header");
         return;
     }
-    /* Words inside the brackets: the kind and, for source/channel, the name. */
+    /* Words inside the brackets: the kind and, for a named one, the name. */
     char inner[VIBD_TEXT_SIZE];
     size_t n = close - 1;
     memcpy(inner, s + 1, n);
@@ -102,22 +116,15 @@ static void section_line(reader *r, const char *s, size_t len)
         vibd_problem_add(r->probs, r->file, r->line, NULL, "empty section name []");
         return;
     }
-    vibd_sec_kind kind;
-    bool named;
-    if (!strcmp(words[0], "daemon")) {
-        kind = VIBD_SEC_DAEMON, named = false;
-    } else if (!strcmp(words[0], "analysis")) {
-        kind = VIBD_SEC_ANALYSIS, named = false;
-    } else if (!strcmp(words[0], "source")) {
-        kind = VIBD_SEC_SOURCE, named = true;
-    } else if (!strcmp(words[0], "channel")) {
-        kind = VIBD_SEC_CHANNEL, named = true;
-    } else {
-        vibd_problem_add(r->probs, r->file, r->line, label,
-                         "unknown section (sections: [daemon], [analysis], [source NAME], "
-                         "[channel NAME])");
+    unsigned type = 0;
+    while (type < r->syn->nkinds && strcmp(words[0], r->syn->kinds[type].word))
+        type++;
+    if (type == r->syn->nkinds) {
+        vibd_problem_add(r->probs, r->file, r->line, label, "unknown section (sections: %s)",
+                         r->syn->list);
         return;
     }
+    bool named = r->syn->kinds[type].named;
     if (nw > 2 || (nw == 2 && !named)) {
         vibd_problem_add(r->probs, r->file, r->line, label,
                          named ? "a name is one word: [%s NAME]" : "[%s] takes no name",
@@ -136,15 +143,14 @@ static void section_line(reader *r, const char *s, size_t len)
                          VIBD_NAME_MAX);
         return;
     }
-    const vibd_ini_section *dup = find_section(r->doc, kind, name);
+    const vibd_ini_section *dup = find_section(r->doc, type, name);
     if (dup) {
         vibd_problem_add(r->probs, r->file, r->line, label,
                          "duplicate section (first at line %d)", dup->line);
         return;
     }
-    size_t limit = kind == VIBD_SEC_SOURCE ? VIBD_MAX_SOURCES
-                   : kind == VIBD_SEC_CHANNEL ? VIBD_MAX_CHANNELS : 1;
-    if (count_kind(r->doc, kind) >= limit) {
+    size_t limit = r->syn->kinds[type].max;
+    if (count_type(r->doc, type) >= limit || r->doc->nsections >= VIBD_SECTIONS_MAX) {
         vibd_problem_add(r->probs, r->file, r->line, label, "more than %zu [%s] sections",
                          limit, words[0]);
         return;
@@ -152,7 +158,8 @@ static void section_line(reader *r, const char *s, size_t len)
     vibd_ini_section *sec = &r->doc->sections[r->doc->nsections];
     memset(sec, 0, sizeof *sec);
     sec->line = r->line;
-    sec->kind = kind;
+    sec->kind = (vibd_sec_kind)type;
+    sec->type = type;
     snprintf(sec->name, sizeof sec->name, "%s", name);
     snprintf(sec->label, sizeof sec->label, "%s", label);
     sec->first = r->doc->nentries;
@@ -274,9 +281,15 @@ static int on_entry(void *user, const char *section, const char *key, const char
 int vibd_ini_read(const char *file, const char *text, size_t len, vibd_ini_doc *doc,
                   vibd_config_problems *probs)
 {
+    return vibd_ini_read_with(&vibd_syntax, file, text, len, doc, probs);
+}
+
+int vibd_ini_read_with(const vibd_ini_syntax *syntax, const char *file, const char *text,
+                       size_t len, vibd_ini_doc *doc, vibd_config_problems *probs)
+{
     memset(doc, 0, sizeof *doc);
-    reader r = {.file = file, .p = text, .left = len, .cur = NO_SECTION, .doc = doc,
-                .probs = probs};
+    reader r = {.syn = syntax, .file = file, .p = text, .left = len, .cur = NO_SECTION,
+                .doc = doc, .probs = probs};
     int rc = ini_parse_stream(read_line, &r, on_entry, &r);
     if (r.oom || rc == -2) {
         vibd_problem_add(probs, file, 0, NULL, "out of memory while reading");

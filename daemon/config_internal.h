@@ -1,8 +1,8 @@
 /* Inside the config module: the raw document (sections and key = value
  * entries with their lines, as read by config_ini.c), the problem list, and
  * the scalar value parsers of config_value.c.  For the config module and the
- * proxy's own config (proxy_config.c), which shares its problem list and value
- * parsers; not for other modules. */
+ * proxy's own config (proxy_config.c), which shares its reader, problem list
+ * and value parsers; not for other modules. */
 #ifndef VIBD_CONFIG_INTERNAL_H
 #define VIBD_CONFIG_INTERNAL_H
 
@@ -19,10 +19,25 @@
 
 typedef enum { VIBD_SEC_DAEMON, VIBD_SEC_ANALYSIS, VIBD_SEC_SOURCE, VIBD_SEC_CHANNEL } vibd_sec_kind;
 
+/* The section headers a file may have: vibd's (vibd_ini_read) or another
+ * program's (the proxy's [proxy] and [instance NAME]: vibd_ini_read_with). */
+typedef struct {
+    const char *word;                     /* "source": the header [source NAME] */
+    bool named;                           /* [WORD NAME], else [WORD] */
+    size_t max;                           /* sections of this kind at most */
+} vibd_ini_kind;
+
+typedef struct {
+    const vibd_ini_kind *kinds;
+    size_t nkinds;
+    const char *list;                     /* "[daemon], [analysis], ..." for an unknown one */
+} vibd_ini_syntax;
+
 typedef struct {
     int line;
-    vibd_sec_kind kind;
-    char name[VIBD_NAME_MAX + 1];         /* source and channel sections */
+    vibd_sec_kind kind;                   /* vibd's files: the same as type */
+    unsigned type;                        /* its index in the syntax's kinds */
+    char name[VIBD_NAME_MAX + 1];         /* named sections ([source NAME]) */
     char label[VIBD_LABEL_SIZE];          /* "source bench", "analysis" */
     size_t first, count;                  /* its entries: entries[first .. first+count) */
 } vibd_ini_section;
@@ -47,7 +62,17 @@ typedef struct {
  * Returns VIB_OK, or VIB_ENOMEM (also reported in probs). */
 int vibd_ini_read(const char *file, const char *text, size_t len, vibd_ini_doc *doc,
                   vibd_config_problems *probs);
+/* The same with other section headers (the sum of their max at most
+ * VIBD_SECTIONS_MAX). */
+int vibd_ini_read_with(const vibd_ini_syntax *syntax, const char *file, const char *text,
+                       size_t len, vibd_ini_doc *doc, vibd_config_problems *probs);
 void vibd_ini_doc_free(vibd_ini_doc *doc);
+
+/* Reads the regular file path whole (a FIFO is refused without hanging):
+ * VIB_OK with *text (malloc'd, *len bytes, at most max), or VIB_EINVAL with
+ * the problem ("cannot open", "not a regular file", "larger than") in probs. */
+int vibd_config_read_file(const char *path, size_t max, char **text, size_t *len,
+                          vibd_config_problems *probs);
 
 /* Adds "FILE:LINE: [LABEL] " + the formatted text (LINE left out when 0,
  * the label when NULL). */

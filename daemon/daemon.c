@@ -6,9 +6,12 @@
 
 #include <zmq.h>
 
+#include "accounting.h"
 #include "clock.h"
+#include "curve.h"
 #include "ingest.h"
 #include "log.h"
+#include "recorders.h"
 #include "zsock.h"
 
 static void destroy_sources(vibd_daemon *d, size_t from)
@@ -49,7 +52,8 @@ int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_er
     d->probs = malloc(sizeof *d->probs);
     d->zctx = zmq_ctx_new();
     d->channels = vibd_channels_create();
-    if (!d->next || !d->probs || !d->zctx || !d->channels) {
+    d->recorders = vibd_recorders_create();
+    if (!d->next || !d->probs || !d->zctx || !d->channels || !d->recorders) {
         vib_fail(err, VIB_ENOMEM, "out of memory starting the daemon");
         vibd_daemon_stop(d);
         return VIB_ENOMEM;
@@ -58,12 +62,17 @@ int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_er
     d->started_mono = vibd_clock_mono();
     d->started_unix = vibd_clock_unix();
     const vibd_daemon_config *dc = &cfg->daemon;
-    if (!(d->pub = vibd_publisher_create(d->zctx, dc->publish, err)) ||
+    /* CURVE, when configured, is armed for the three bound sockets only. */
+    if (vibd_curve_start(d->zctx, dc, &d->zap, err) ||
+        !(d->pub = vibd_publisher_create(d->zctx, dc->publish, err)) ||
         !(d->query = vibd_query_create(d->zctx, dc->query, err)) ||
         !(d->sources[0] = vibd_ingest_create(d->zctx, dc->ingest, err))) {
+        vibd_curve_bound();
         vibd_daemon_stop(d);
         return err->code ? err->code : VIB_EINVAL;
     }
+    vibd_curve_bound();
+    vibd_curve_log_exposure(dc, d->zap != NULL);
     d->nsources = 1;
     bound_endpoint(vibd_query_socket(d->query), d->endpoints[0]);
     snprintf(d->endpoints[1], VIBD_TEXT_SIZE, "%s", vibd_publisher_endpoint(d->pub));
@@ -72,6 +81,7 @@ int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_er
              dc->ingest);
     create_sources(d);
     vibd_channels_apply(d->channels, NULL, cfg);
+    vibd_recorders_apply(d->recorders, cfg, d->channels);
     vibd_log(VIBD_LOG_INFO, "running %s: %zu sources, %zu channels configured, auto_channels %s",
              path, cfg->nsources, cfg->nchannels, dc->auto_channels ? "on" : "off");
     return VIB_OK;
@@ -96,6 +106,40 @@ static void keep_endpoints(vibd_daemon *d, vibd_config *next)
     }
 }
 
+/* CURVE on reload: the sockets stay what they were bound as (CURVE or not,
+ * with the secret key they have) and the user stays; the clients' keys are
+ * read again.  A broken key set refuses the whole reload (-1). */
+static int reload_curve(vibd_daemon *d, vibd_config *next)
+{
+    vibd_daemon_config *now = &d->cfg->daemon, *want = &next->daemon;
+    if (strcmp(now->curve_secret_key_file, want->curve_secret_key_file) ||
+        strcmp(now->user, want->user) || (!d->zap && want->curve_clients_dir[0])) {
+        snprintf(d->reload_note, sizeof d->reload_note, "[daemon] curve_secret_key_file, "
+                 "curve_clients_dir (when CURVE was off) and user: not applied on reload, "
+                 "curve stays %s (restart vibd to change them)", d->zap ? "on" : "off");
+        vibd_log(VIBD_LOG_WARNING, "%s: %s", d->config_path, d->reload_note);
+        memcpy(want->curve_secret_key_file, now->curve_secret_key_file, VIBD_TEXT_SIZE);
+        memcpy(want->user, now->user, sizeof want->user);
+        if (!d->zap)
+            want->curve_clients_dir[0] = 0;
+    }
+    if (!d->zap)
+        return 0;
+    if (!want->curve_clients_dir[0])   /* the secret is kept: so are the clients */
+        memcpy(want->curve_clients_dir, now->curve_clients_dir, VIBD_TEXT_SIZE);
+    vib_error err;
+    if (vibd_zap_reload(d->zap, want->curve_clients_dir, &err)) {
+        d->reload_failures++;
+        snprintf(d->last_reload_error, sizeof d->last_reload_error, "%.600s; the previous "
+                 "configuration and client keys run on", err.msg);
+        vibd_log(VIBD_LOG_ERROR, "%s", d->last_reload_error);
+        return -1;
+    }
+    vibd_log(VIBD_LOG_INFO, "curve: %zu client certificate%s in %s", vibd_zap_count(d->zap),
+             vibd_zap_count(d->zap) == 1 ? "" : "s", want->curve_clients_dir);
+    return 0;
+}
+
 void vibd_daemon_reload(vibd_daemon *d)
 {
     vibd_log(VIBD_LOG_INFO, "SIGHUP: reading %s again", d->config_path);
@@ -115,6 +159,8 @@ void vibd_daemon_reload(vibd_daemon *d)
         return;
     }
     keep_endpoints(d, d->next);
+    if (reload_curve(d, d->next))
+        return;
     vibd_config *old = d->cfg;
     d->cfg = d->next;
     d->next = old;
@@ -122,6 +168,7 @@ void vibd_daemon_reload(vibd_daemon *d)
     /* Sources first (a stand-in costs nothing to remake), then the channels
      * compared setting by setting. */
     /* Replays run on: they belong to no section. */
+    vibd_accounting_keep *acct = vibd_accounting_save(d);   /* counters carried over */
     vibd_source *replays[VIBD_REPLAYS_MAX];
     size_t nrep = d->nreplays;
     memcpy(replays, &d->sources[d->nsources - nrep], nrep * sizeof replays[0]);
@@ -131,6 +178,8 @@ void vibd_daemon_reload(vibd_daemon *d)
     memcpy(&d->sources[d->nsources], replays, nrep * sizeof replays[0]);
     d->nsources += nrep;
     size_t failed = vibd_channels_apply(d->channels, old, d->cfg);
+    vibd_recorders_apply(d->recorders, d->cfg, d->channels);
+    vibd_accounting_restore(d, acct);
     d->reloads++;
     d->last_reload_error[0] = 0;
     vibd_log(VIBD_LOG_INFO, "reloaded %s: %zu sources, %zu channels configured%s",
@@ -143,6 +192,8 @@ void vibd_daemon_stop(vibd_daemon *d)
     destroy_sources(d, 0);
     vibd_query_destroy(d->query);
     vibd_publisher_destroy(d->pub);
+    vibd_recorders_destroy(d->recorders);   /* files finished (also on SIGTERM) */
+    vibd_zap_destroy(d->zap);
     vibd_channels_destroy(d->channels);
     if (d->zctx)
         zmq_ctx_term(d->zctx);   /* every socket has LINGER 0: returns at once */
@@ -150,6 +201,11 @@ void vibd_daemon_stop(vibd_daemon *d)
     free(d->next);
     free(d->probs);
     memset(d, 0, sizeof *d);
+}
+
+void vibd_daemon_tick(vibd_daemon *d, double now)
+{
+    vibd_recorders_tick(d->recorders, now);
 }
 
 vibd_sink vibd_daemon_sink(vibd_daemon *d)

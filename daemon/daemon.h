@@ -13,6 +13,7 @@
 #include "publisher.h"
 #include "query.h"
 #include "source.h"
+#include "zap.h"
 
 #define VIBD_REPLAYS_MAX 4   /* replays started by queries, running at once */
 #define VIBD_DAEMON_SOURCES (VIBD_MAX_SOURCES + 1 + VIBD_REPLAYS_MAX)   /* [0] is ingest */
@@ -23,9 +24,11 @@ typedef struct vibd_daemon {
     vibd_config *next;                 /* a reload is read into this one */
     vibd_config_problems *probs;
     void *zctx;
+    vibd_zap *zap;                     /* CURVE's ZAP handler; NULL: CURVE off */
     vibd_publisher *pub;
     vibd_query *query;
     vibd_channels *channels;
+    struct vibd_recorders *recorders;  /* record = true (recorders.h) */
     vibd_source *sources[VIBD_DAEMON_SOURCES];
     size_t nsources;
     size_t nreplays;                   /* the last nreplays of sources[] are replays */
@@ -46,6 +49,10 @@ int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_er
 void vibd_daemon_reload(vibd_daemon *d);
 
 void vibd_daemon_stop(vibd_daemon *d);
+
+/* Periodic work of the main loop's every turn (now: monotonic s): the
+ * recordings' flushes (record_flush_s). */
+void vibd_daemon_tick(vibd_daemon *d, double now);
 
 vibd_sink vibd_daemon_sink(vibd_daemon *d);
 

@@ -198,10 +198,14 @@ void vibd_ingest_handle(vibd_ingest_handler *hd, vibd_source *s, zmq_msg_t *hdr,
         hd->targets[i] = target(hd, i, sink, &err);
         if (!hd->targets[i]) {
             uint64_t lost = (uint64_t)frames * h->nchannels;
-            if (sink->cfg->daemon.auto_channels)
+            s->acct.samples_in += lost;
+            if (sink->cfg->daemon.auto_channels) {
                 hd->dropped_refused += lost;
-            else
+                s->acct.dropped_refused += lost;
+            } else {
                 hd->dropped_unknown_channel += lost;
+                s->acct.dropped_unknown_channel += lost;
+            }
             char why[VIBD_TEXT_LEN];
             snprintf(why, sizeof why, "%s: %llu samples dropped", err.msg,
                      (unsigned long long)lost);
@@ -211,6 +215,7 @@ void vibd_ingest_handle(vibd_ingest_handler *hd, vibd_source *s, zmq_msg_t *hdr,
     }
     hd->messages++;
     hd->samples += (uint64_t)frames * h->nchannels;
+    s->acct.samples_in += (uint64_t)frames * h->nchannels;   /* all go to channels (feed) */
     if (h->has_seq) {
         /* Per source, judged on the first channel's stream. */
         vibd_channel *first = hd->targets[0];
@@ -222,14 +227,20 @@ void vibd_ingest_handle(vibd_ingest_handler *hd, vibd_source *s, zmq_msg_t *hdr,
         hd->seq_backwards += v == VIB_SEQ_BACKWARDS;
     }
     double now = vibd_clock_unix();
-    for (size_t i = 0; i < h->nchannels; i++)
+    for (size_t i = 0; i < h->nchannels; i++) {
+        hd->targets[i]->arrived = hd->arrived;   /* for its latency (latency.h) */
         feed(hd, hd->targets[i], i, zmq_msg_data(pay), zmq_msg_size(pay), frames, now, sink);
+        hd->targets[i]->arrived = 0;
+    }
 }
 
 void vibd_ingest_receive(vibd_ingest_handler *hd, vibd_source *s, void *sock,
                          const vibd_sink *sink)
 {
+    uint64_t taken = s->acct.samples_in;
     for (int k = 0; k < VIBD_INGEST_BATCH; k++) {
+        if (s->acct.samples_in - taken >= VIBD_INGEST_TURN_SAMPLES)
+            return;   /* the rest next turn, after the queries */
         zmq_msg_t hdr, pay;
         zmq_msg_init(&hdr);
         zmq_msg_init(&pay);
@@ -240,6 +251,7 @@ void vibd_ingest_receive(vibd_ingest_handler *hd, vibd_source *s, void *sock,
                 vibd_source_error(s, "%s: receive: %s", hd->label, zmq_strerror(errno));
             return;
         }
+        hd->arrived = vibd_clock_mono();
         /* The rest of a multipart message is there already (atomic delivery);
          * frames beyond the second are counted and let go. */
         size_t nframes = 1;
@@ -262,6 +274,7 @@ void vibd_ingest_receive(vibd_ingest_handler *hd, vibd_source *s, void *sock,
             zmq_msg_close(&extra);
         }
         vibd_ingest_handle(hd, s, &hdr, &pay, nframes, sink);
+        hd->arrived = 0;
         zmq_msg_close(&hdr);
         zmq_msg_close(&pay);
     }
@@ -342,8 +355,9 @@ vibd_source *vibd_ingest_create(void *zctx, const char *endpoint, vib_error *err
     snprintf(label, sizeof label, "ingest %s", endpoint);
     vibd_ingest_handler_init(&in->hd, label, NULL);
     /* Frames beyond header + payload limits drop the connection in libzmq. */
-    in->sock = vibd_zsock_bind(zctx, ZMQ_PULL, "ingest", endpoint,
-                               (int64_t)VIB_INGEST_PAYLOAD_MAX, err);
+    /* Bounded: a message may be 16 MiB (VIBD_INGEST_RCVHWM of them at most). */
+    in->sock = vibd_zsock_bind_hwm(zctx, ZMQ_PULL, "ingest", endpoint,
+                                   (int64_t)VIB_INGEST_PAYLOAD_MAX, VIBD_INGEST_RCVHWM, err);
     if (!in->sock) {
         free(s);
         free(in);

@@ -26,6 +26,8 @@
 #include "source.h"
 
 #define VIBD_INGEST_BATCH 64
+#define VIBD_INGEST_TURN_SAMPLES 65536    /* a turn ends after this many samples too */
+#define VIBD_INGEST_RCVHWM 100            /* messages libzmq queues before the producer waits */
 #define VIBD_INGEST_CHUNK 4096   /* samples converted at a time */
 
 vibd_source *vibd_ingest_create(void *zctx, const char *endpoint, vib_error *err);
@@ -50,6 +52,7 @@ typedef struct {
     uint64_t seq_gaps, messages_lost, seq_backwards, nonfinite_samples;
     vibd_log_limit limit;
     vib_ingest_header h;              /* of the message at hand */
+    double arrived;                   /* mono s it was received (0: not known) */
     vibd_channel *targets[VIB_INGEST_MAX_CHANNELS];
     double scale[VIB_INGEST_MAX_CHANNELS];          /* the channel's own, 1 if none */
     const char *unit[VIB_INGEST_MAX_CHANNELS];      /* the unit its samples are in */
@@ -59,7 +62,9 @@ typedef struct {
 /* label: e.g. "ingest tcp://..."; owner: NULL for the ingest socket. */
 void vibd_ingest_handler_init(vibd_ingest_handler *hd, const char *label, const char *owner);
 
-/* Takes the messages waiting on sock (at most VIBD_INGEST_BATCH); errors of
+/* Takes the messages waiting on sock (at most VIBD_INGEST_BATCH, and no more
+ * once VIBD_INGEST_TURN_SAMPLES samples were taken: a turn of big messages
+ * must not keep queries waiting); errors of
  * the socket and bad messages go to s (counted, kept for status). */
 void vibd_ingest_receive(vibd_ingest_handler *hd, vibd_source *s, void *sock,
                          const vibd_sink *sink);

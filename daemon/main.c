@@ -1,6 +1,7 @@
 /* vibd's entry point: arguments, then the main loop.
  *
- * One thread.  Each turn polls the query socket and every source's sockets
+ * One thread.  Each turn polls the query socket, CURVE's ZAP handler (zap.h)
+ * when CURVE is on, and every source's sockets
  * (zmq_poll) with a timeout that fits the next timer (status once a second,
  * source pacing) and at most VIBD_POLL_MAX_MS, so a signal that lands just
  * before the poll is seen soon; a signal during the poll ends it at once
@@ -18,18 +19,20 @@
 #include <zmq.h>
 
 #include "clock.h"
+#include "cmdline.h"
 #include "config.h"
+#include "curve.h"
 #include "daemon.h"
 #include "log.h"
 #include "notify.h"
+#include "privdrop.h"
 #include "proxy.h"
 #include "signals.h"
 
 #define EXIT_CONFIG 1
-#define EXIT_USAGE 2
 #define VIBD_POLL_MAX_MS 100
 #define STATUS_PERIOD_S 1.0
-#define POLL_ITEMS (1 + VIBD_DAEMON_SOURCES * VIBD_SOURCE_POLL_MAX)
+#define POLL_ITEMS (2 + VIBD_DAEMON_SOURCES * VIBD_SOURCE_POLL_MAX)
 
 static void usage(FILE *to)
 {
@@ -42,14 +45,6 @@ static void usage(FILE *to)
           "  -h, --help         this text\n"
           "Signals: SIGTERM/SIGINT stop (exit 0), SIGHUP reloads FILE.\n",
           to);
-}
-
-static int usage_error(const char *fmt, const char *arg)
-{
-    fputs("vibd: ", stderr);
-    fprintf(stderr, fmt, arg);
-    fputs(" (try 'vibd --help')\n", stderr);
-    return EXIT_USAGE;
 }
 
 static void notify(const char *state)
@@ -74,7 +69,7 @@ static void publish_status(vibd_daemon *d)
 static int run(vibd_daemon *d)
 {
     zmq_pollitem_t items[POLL_ITEMS];
-    size_t owner[POLL_ITEMS];   /* items[i] belongs to sources[owner[i]] (i >= 1) */
+    size_t owner[POLL_ITEMS];   /* items[i] belongs to sources[owner[i]] (i >= first) */
     double next_status = vibd_clock_mono();
     while (!vibd_signals_take_stop()) {
         if (vibd_signals_take_reload()) {
@@ -84,6 +79,7 @@ static int run(vibd_daemon *d)
         }
         vibd_sink sink = vibd_daemon_sink(d);
         double now = vibd_clock_mono();
+        vibd_daemon_tick(d, now);   /* recordings: flush when due */
         if (now >= next_status) {
             publish_status(d);
             next_status = now + STATUS_PERIOD_S;
@@ -91,6 +87,9 @@ static int run(vibd_daemon *d)
         double deadline = next_status;
         size_t n = 0;
         items[n++] = (zmq_pollitem_t){.socket = vibd_query_socket(d->query), .events = ZMQ_POLLIN};
+        if (d->zap)   /* CURVE's ZAP handler (zap.h): items[1] */
+            items[n++] = (zmq_pollitem_t){.socket = vibd_zap_socket(d->zap), .events = ZMQ_POLLIN};
+        size_t first = n;
         for (size_t s = 0; s < d->nsources; s++) {
             vibd_source *src = d->sources[s];
             if (src->ops->timer) {
@@ -116,7 +115,9 @@ static int run(vibd_daemon *d)
         }
         if (items[0].revents & ZMQ_POLLIN)
             vibd_query_ready(d->query, d);
-        for (size_t i = 1; i < n; i++)
+        if (d->zap && (items[1].revents & ZMQ_POLLIN))
+            vibd_zap_ready(d->zap);
+        for (size_t i = first; i < n; i++)
             if (items[i].revents) {
                 vibd_source *src = d->sources[owner[i]];
                 src->ops->ready(src, &items[i], &sink);
@@ -130,31 +131,12 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++)   /* vibd --proxy -c FILE: another program (proxy.h) */
         if (!strcmp(argv[i], "--proxy"))
             return vibd_proxy_main(argc, argv);
-    const char *path = NULL;
-    int check = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--check")) {
-            check = 1;
-        } else if (!strcmp(a, "-c") || !strcmp(a, "--config")) {
-            if (i + 1 >= argc)
-                return usage_error("%s needs a file", a);
-            if (path)
-                return usage_error("%s given twice", a);
-            path = argv[++i];
-        } else if (!strncmp(a, "--config=", 9)) {
-            if (path)
-                return usage_error("%s: config given twice", a);
-            path = a + 9;
-        } else {
-            return usage_error("unknown argument '%s'", a);
-        }
-    }
-    if (!path)
-        return usage_error("%s", "no configuration: -c FILE");
+    vibd_cmdline cl;
+    int code = vibd_cmdline_parse(argc, argv, "vibd", NULL, usage, &cl);
+    if (code >= 0)
+        return code;
+    const char *path = cl.path;
+    bool check = cl.check;
 
     vibd_config *cfg = malloc(sizeof *cfg);
     vibd_config_problems *probs = malloc(sizeof *probs);
@@ -165,17 +147,24 @@ int main(int argc, char **argv)
         return EXIT_CONFIG;
     }
     if (vibd_config_load(path, cfg, probs) != VIB_OK) {
-        for (size_t i = 0; i < probs->count; i++)
-            fprintf(stderr, "%s\n", probs->items[i].text);
-        if (probs->more)
-            fprintf(stderr, "%s: %zu more problems not shown\n", path, probs->more);
+        vibd_cmdline_problems(path, probs);
         free(cfg);
         free(probs);
         return EXIT_CONFIG;
     }
     free(probs);
     if (check) {
-        printf("config OK: %zu sources, %zu channels\n", cfg->nsources, cfg->nchannels);
+        char curve[160];
+        vib_error cerr;
+        if (vibd_curve_check(&cfg->daemon, curve, sizeof curve, &cerr) ||
+            vibd_privdrop_check(cfg->daemon.user, &cerr)) {
+            fprintf(stderr, "%s: %s\n", path, cerr.msg);
+            free(cfg);
+            return EXIT_CONFIG;
+        }
+        printf("config OK: %zu sources, %zu channels%s%s\n", cfg->nsources, cfg->nchannels,
+               cfg->daemon.curve_secret_key_file[0] ? ", " : "",
+               cfg->daemon.curve_secret_key_file[0] ? curve : "");
         free(cfg);
         return 0;
     }
@@ -190,6 +179,12 @@ int main(int argc, char **argv)
     vib_error err;
     if (vibd_daemon_start(&d, path, cfg, &err)) {   /* takes cfg, also on failure */
         vibd_log(VIBD_LOG_ERROR, "%s", err.msg);
+        return EXIT_CONFIG;
+    }
+    /* Bound and sources open: now the ordinary user for good. */
+    if (vibd_privdrop(d.cfg->daemon.user, &err)) {
+        vibd_log(VIBD_LOG_ERROR, "%s", err.msg);
+        vibd_daemon_stop(&d);
         return EXIT_CONFIG;
     }
     notify("READY=1");

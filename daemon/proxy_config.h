@@ -1,5 +1,5 @@
 /* The proxy's configuration (vibd --proxy -c proxy.conf): its own small INI
- * file, read with inih like vibd's.
+ * file, read by vibd's reader (config_ini.c) with its own section headers.
  *
  *   [proxy]              publish (XPUB, bound: subscribers connect here),
  *                        query (ROUTER, bound: clients send requests here),

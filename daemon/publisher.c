@@ -15,6 +15,7 @@ struct vibd_publisher {
     void *sock;
     char endpoint[VIBD_TEXT_SIZE];
     vibd_publisher_stats stats;
+    vibd_latency latency;
     vibd_log_limit limit;
     char header[VIBD_HEADER_BUF];
 };
@@ -60,8 +61,8 @@ static int send3(vibd_publisher *p, const char *topic, const void *h, size_t hle
     return 0;
 }
 
-void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
-                             const void *payload, size_t len)
+int vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
+                            const void *payload, size_t len)
 {
     char topic[VIB_SPECTRUM_TOPIC_MAX];
     size_t hlen;
@@ -71,10 +72,12 @@ void vibd_publisher_spectrum(vibd_publisher *p, const vib_spectrum_header *h,
         p->stats.encode_errors++;
         vibd_log_limited(&p->limit, VIBD_LOG_ERROR, "publish: channel %s: %s", h->channel,
                          err.msg);
-        return;
+        return -1;
     }
-    if (send3(p, topic, p->header, hlen, payload, len) == 0)
-        p->stats.spectra++;
+    if (send3(p, topic, p->header, hlen, payload, len))
+        return -1;
+    p->stats.spectra++;
+    return 0;
 }
 
 /* topic, the JSON header, an empty payload.  counter: the stat to count a
@@ -125,3 +128,9 @@ void vibd_publisher_stats_get(const vibd_publisher *p, vibd_publisher_stats *out
 }
 
 const char *vibd_publisher_endpoint(const vibd_publisher *p) { return p->endpoint; }
+
+void vibd_publisher_latency_add(vibd_publisher *p, uint64_t us)
+{
+    vibd_latency_add(&p->latency, us);
+}
+const vibd_latency *vibd_publisher_latency(const vibd_publisher *p) { return &p->latency; }

@@ -16,6 +16,7 @@
 #include "log.h"
 #include "msg_json.h"
 #include "query_msg.h"
+#include "router_request.h"
 #include "source_file.h"
 #include "zsock.h"
 
@@ -344,47 +345,20 @@ static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
     reply_error(r, "internal: command %d not served", (int)req->cmd);
 }
 
-/* Reads one whole message: routing id, then up to two frames kept (an
- * optional empty delimiter and the request); more frames are counted. */
+/* One whole message (router_request.h), answered. */
 static bool serve_one(vibd_query *q, vibd_daemon *d)
 {
-    zmq_msg_t f[3];
-    for (int i = 0; i < 3; i++)
-        zmq_msg_init(&f[i]);
-    if (zmq_msg_recv(&f[0], q->sock, ZMQ_DONTWAIT) < 0) {
-        for (int i = 0; i < 3; i++)
-            zmq_msg_close(&f[i]);
+    vibd_router_request m;
+    if (!vibd_router_request_recv(q->sock, &m))
         return false;
-    }
-    size_t nframes = 1;
-    bool more = zmq_msg_more(&f[0]);
-    while (more) {
-        zmq_msg_t extra, *into = nframes < 3 ? &f[nframes] : &extra;
-        if (into == &extra)
-            zmq_msg_init(&extra);
-        more = false;
-        if (zmq_msg_recv(into, q->sock, 0) >= 0) {
-            nframes++;
-            more = zmq_msg_more(into);
-        }
-        if (into == &extra)
-            zmq_msg_close(&extra);
-    }
     q->stats.requests++;
-    reply r = {.q = q, .id = zmq_msg_data(&f[0]), .id_len = zmq_msg_size(&f[0])};
-    /* [id, request] from a DEALER; [id, "", request] from a REQ. */
-    size_t body = 1;
-    if (nframes >= 3 && zmq_msg_size(&f[1]) == 0) {
-        r.delimiter = true;
-        body = 2;
-    }
-    if (nframes - body != 1)
+    reply r = {.q = q, .id = m.id, .id_len = m.id_len, .delimiter = m.delimiter};
+    if (m.parts != 1)
         reply_error(&r, "request of %zu frames: expected one JSON frame (after the envelope)",
-                    nframes - body);
+                    m.parts);
     else
-        serve(&r, d, zmq_msg_data(&f[body]), zmq_msg_size(&f[body]));
-    for (int i = 0; i < 3; i++)
-        zmq_msg_close(&f[i]);
+        serve(&r, d, m.body, m.body_len);
+    vibd_router_request_close(&m);
     return true;
 }
 

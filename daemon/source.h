@@ -61,6 +61,21 @@ typedef struct {
     void (*destroy)(vibd_source *s);
 } vibd_source_ops;
 
+/* Samples a source took from its input (decoded, or in messages it parsed),
+ * and those it dropped before any channel, by reason; the rest went to
+ * channels (vibd_channel_push or, without an analyzer, counted there).  Status
+ * "accounting" adds what its channels did with them (accounting.h).  Kept
+ * across SIGHUP for a source of the same name and type. */
+typedef struct {
+    uint64_t samples_in;
+    uint64_t dropped_unknown_channel;  /* ingest/zmq: auto_channels off */
+    uint64_t dropped_refused;          /* ingest/zmq: a channel it may not feed */
+    uint64_t dropped_no_channel;       /* file/can/candump: its channel is missing */
+    /* Of channels removed by a SIGHUP (accounting.h): analysed, pending then
+     * (dropped "removed"), dropped by them. */
+    uint64_t retired_analysed, dropped_removed, retired_restart, retired_no_analyzer;
+} vibd_source_account;
+
 struct vibd_source {
     const vibd_source_ops *ops;
     char name[VIBD_NAME_MAX + 1];
@@ -68,6 +83,7 @@ struct vibd_source {
     vibd_source_state state;
     char error[VIBD_TEXT_LEN];        /* the last error, "" = none */
     uint64_t errors;
+    vibd_source_account acct;
     void *impl;
 };
 

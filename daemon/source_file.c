@@ -9,6 +9,7 @@
 #include "channels.h"
 #include "sound_file.h"
 #include "log.h"
+#include "recording_sidecar.h"
 #include "source_kinds.h"
 
 /* One channel fed from one file channel. */
@@ -137,8 +138,10 @@ static void deliver(vibd_source *s, size_t frames, const vibd_sink *sink)
         if (!fd->usable)
             continue;
         vibd_channel *ch = target(s, fd, sink);
+        s->acct.samples_in += frames;
         if (!ch) {
             f->dropped_no_channel += frames;
+            s->acct.dropped_no_channel += frames;
             vibd_log_limited(&f->limit, VIBD_LOG_WARNING, "[source %s] channel %s is gone or "
                              "fed by another source: its samples are dropped", s->name, fd->name);
             continue;
@@ -353,6 +356,13 @@ static int file_open(vibd_source *s, const vibd_source_config *cfg, void *zctx, 
         return VIB_OK;
     }
     const filesrc *f = s->impl;
+    if (f->info.frames == 0) {
+        char msg[VIBD_TEXT_LEN];
+        snprintf(msg, sizeof msg, "%.400s: no frames (an empty recording): nothing to play",
+                 f->path);
+        fail(s, msg);
+        return VIB_OK;
+    }
     vibd_log(VIBD_LOG_INFO, "[source %s] %s: %s, %u channels at %g Hz, %llu frames", s->name,
              f->path, f->info.format, f->info.channels, f->info.fs,
              (unsigned long long)f->info.frames);
@@ -387,19 +397,40 @@ vibd_source *vibd_file_replay_create(const char *name, const char *path, const c
         free(s);
         return NULL;
     }
-    if (start_reading(s, err)) {
+    if (start_reading(s, err) ||
+        (f->info.frames == 0 &&
+         vib_fail(err, VIB_EDATA, "%s: no frames (an empty recording): nothing to replay",
+                  path))) {
         as_asked(err, path, asked_as);
         vibd_source_destroy(s);
         return NULL;
     }
     f->replay = true;
     f->bound = true;
-    for (size_t i = 0; i < nmap; i++)
-        if (add_feed(s, map[i].index, map[i].name, "", 1.0, err)) {
+    /* A recording's sidecar (recording_sidecar.h): units, scales and names. */
+    vibd_sidecar_channel *side = malloc(f->info.channels * sizeof *side);
+    double side_fs = 0;
+    int has = side ? vibd_sidecar_read(path, f->info.channels, side, &side_fs, err)
+                   : vib_fail(err, VIB_ENOMEM, "%s: out of memory", path);
+    if (has > 0)
+        f->info.fs = side_fs;   /* exact: the header holds it rounded to an integer */
+    if (has < 0) {
+        as_asked(err, path, asked_as);
+        free(side);
+        vibd_source_destroy(s);
+        return NULL;
+    }
+    for (size_t i = 0; i < nmap; i++) {
+        unsigned k = map[i].index;
+        bool known = has && k < f->info.channels;
+        if (add_feed(s, k, map[i].name, known ? side[k].unit : "", known ? side[k].scale : 1.0,
+                     err)) {
             as_asked(err, path, asked_as);
+            free(side);
             vibd_source_destroy(s);
             return NULL;
         }
+    }
     if (!nmap) {
         /* "<stem>.<i>": the stem cut to leave room and made a section-style name. */
         char stem[48];
@@ -413,10 +444,17 @@ vibd_source *vibd_file_replay_create(const char *name, const char *path, const c
                 *p = '_';
         for (unsigned i = 0; i < f->info.channels && i < VIBD_FILE_MAP_MAX; i++) {
             char nm[VIB_CHANNEL_NAME_MAX + 1];
-            snprintf(nm, sizeof nm, "%s.%u", stem, i);
-            add_feed(s, i, nm, "", 1.0, err);   /* cannot fail: i is in the file */
+            if (has)   /* "<stem>.<recorded name>" */
+                snprintf(nm, sizeof nm, "%.*s.%s",
+                         (int)(VIB_CHANNEL_NAME_MAX - 1 - strlen(side[i].name)), stem,
+                         side[i].name);
+            else
+                snprintf(nm, sizeof nm, "%s.%u", stem, i);
+            /* cannot fail: i is in the file */
+            add_feed(s, i, nm, has ? side[i].unit : "", has ? side[i].scale : 1.0, err);
         }
     }
+    free(side);
     return s;
 }
 

@@ -13,7 +13,9 @@
  *
  * The same source serves replay queries (vibd_file_replay_create): a file
  * channel -> channel name map instead of [channel] sections, unit "" and
- * scale 1. */
+ * scale 1 -- or, for a recording with its sidecar <file>.json
+ * (recording_sidecar.h), the recorded units and scales, and by default the
+ * names "<stem>.<recorded name>". */
 #ifndef VIBD_SOURCE_FILE_H
 #define VIBD_SOURCE_FILE_H
 

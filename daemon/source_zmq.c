@@ -154,12 +154,15 @@ static int zs_setup(vibd_source *s, zmq_source *z, void *zctx)
         vibd_source_error(s, "[source %s]: socket options: %s", s->name, zmq_strerror(errno));
         return -1;
     }
+    int64_t mon_max = 4096;   /* monitor events: 6 bytes and an endpoint */
     char mon_ep[96];
     snprintf(mon_ep, sizeof mon_ep, "inproc://vibd-source-zmq-%lu", ++made);
     if (zmq_socket_monitor(z->sock, mon_ep, ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED |
                                           ZMQ_EVENT_CONNECT_RETRIED) ||
         !(z->mon = zmq_socket(zctx, ZMQ_PAIR)) ||
         zmq_setsockopt(z->mon, ZMQ_LINGER, &linger, sizeof linger) ||
+        /* inproc ignores it; set so that every receiving socket has one */
+        zmq_setsockopt(z->mon, ZMQ_MAXMSGSIZE, &mon_max, sizeof mon_max) ||
         zmq_connect(z->mon, mon_ep)) {
         vibd_source_error(s, "[source %s]: monitor: %s", s->name, zmq_strerror(errno));
         return -1;

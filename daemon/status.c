@@ -2,9 +2,12 @@
  * and what goes out on the PUB socket as "status" once a second. */
 #include <unistd.h>
 
+#include "accounting.h"
 #include "clock.h"
+#include "curve.h"
 #include "daemon.h"
 #include "msg_json.h"
+#include "recorders.h"
 
 static json_t *text_or_null(const char *s) { return s && s[0] ? json_string(s) : json_null(); }
 
@@ -60,8 +63,13 @@ json_t *vibd_daemon_status_json(const vibd_daemon *d)
            json_object_set_new(pub, "events", json_integer((json_int_t)ps.events)) |
            json_object_set_new(pub, "send_errors", json_integer((json_int_t)ps.send_errors)) |
            json_object_set_new(pub, "encode_errors", json_integer((json_int_t)ps.encode_errors));
-    for (size_t i = 0; i < d->nsources; i++)
-        bad |= json_array_append_new(src, vibd_source_status_json(d->sources[i]));
+    for (size_t i = 0; i < d->nsources; i++) {
+        json_t *so = vibd_source_status_json(d->sources[i]);
+        bad |= !so || json_object_set_new(so, "accounting",
+                                          vibd_source_accounting_json(d->sources[i],
+                                                                      d->channels));
+        bad |= json_array_append_new(src, so);
+    }
     for (size_t i = 0; i < vibd_channels_count(d->channels); i++)
         bad |= json_array_append_new(chs,
                                      vibd_channel_status_json(vibd_channels_at(d->channels, i)));
@@ -72,7 +80,10 @@ json_t *vibd_daemon_status_json(const vibd_daemon *d)
            json_object_set_new(o, "pid", json_integer((json_int_t)getpid())) |
            json_object_set_new(o, "config", conf) | json_object_set_new(o, "endpoints", ep) |
            json_object_set_new(o, "query", q) | json_object_set_new(o, "publish", pub) |
-           json_object_set_new(o, "sources", src) | json_object_set_new(o, "channels", chs);
+           json_object_set_new(o, "sources", src) | json_object_set_new(o, "channels", chs) |
+           json_object_set_new(o, "latency_us", vibd_latency_json(vibd_publisher_latency(d->pub)));
+    bad |= json_object_set_new(o, "curve", vibd_curve_status_json(d->zap));
+    bad |= json_object_set_new(o, "recordings", vibd_recorders_status_json(d->recorders));
     if (bad) {
         json_decref(o);
         return NULL;

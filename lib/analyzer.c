@@ -3,7 +3,12 @@
  * Blocks are cut from a linear buffer of n samples: when it is full the block
  * is analysed and the last n - hop samples move to the front.  The move costs
  * O(n) per block, which the O(n log n) transform dwarfs, and it keeps every
- * block contiguous for the spectrum.
+ * block contiguous for the spectrum.  With diagnostics on, which need the
+ * last transformed block as pushed, there are two such buffers: after a
+ * transformed block the kept samples are copied into the other one, which
+ * becomes the buffer, so the block just transformed stays whole (and
+ * uncopied) in the spare one until the next transformed block.  Skipped
+ * blocks move within the buffer and leave it alone.
  *
  * Missing positions: a NaN/Inf sample is stored as pushed; a gap position
  * (vib_analyzer_push_gap) is stored as a NaN placeholder, and a byte per
@@ -55,13 +60,16 @@ struct vib_analyzer {
     size_t n, hop, lines;
     double df;
     double *block;                 /* n samples; the first fill are valid */
+    double *spare;                 /* n: the other buffer (diagnostics only), holding the
+                                      last transformed block once the buffer moved on */
     unsigned char *real;           /* n: 1 where block[i] is a pushed sample, 0 a gap */
     size_t fill;
     size_t seen;                   /* block[0..seen-1] were in the previous block */
     double *power;                 /* lines: the block's power-domain spectrum */
     double *values;                /* lines: a result in the configured scaling */
     double *avg_power;             /* lines: a result in the power domain (diagnostics) */
-    double *last_block;            /* n: the last transformed block as pushed (diagnostics) */
+    const double *last_block;      /* the last transformed block as pushed: block or spare
+                                      (diagnostics; NULL before the first) */
     vib_peak peaks[VIB_MAX_PEAKS];
     vib_diagnostics diag;
 
@@ -139,8 +147,8 @@ vib_analyzer *vib_analyzer_create(const vib_analyzer_config *cfg, vib_error *err
         if (!an->diagnoser)
             goto fail;
         an->avg_power = malloc(an->lines * sizeof *an->avg_power);
-        an->last_block = malloc(an->n * sizeof *an->last_block);
-        if (!an->avg_power || !an->last_block) {
+        an->spare = malloc(an->n * sizeof *an->spare);
+        if (!an->avg_power || !an->spare) {
             vib_fail(err, VIB_ENOMEM, "out of memory for diagnostics buffers of %zu samples",
                      an->n);
             goto fail;
@@ -176,7 +184,7 @@ void vib_analyzer_destroy(vib_analyzer *an)
     free(an->power);
     free(an->values);
     free(an->avg_power);
-    free(an->last_block);
+    free(an->spare);
     free(an);
 }
 
@@ -280,7 +288,8 @@ static void skip_blocks(vib_analyzer *an, uint64_t blocks, uint64_t missing_each
     an->g_missing = add_mul_sat(an->g_missing, blocks, missing_each);
 }
 
-static void analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
+/* Returns whether the block was transformed (false: skipped). */
+static bool analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
 {
     uint64_t start = an->block_start;
     size_t n = an->n;
@@ -295,7 +304,7 @@ static void analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
             missing += !isfinite(an->block[i]);
         if (missing == n || (double)missing > an->cfg.diag.max_missing * (double)n) {
             skip_blocks(an, 1, missing);
-            return;
+            return false;
         }
         vib_gap_info info;
         vib_spectrum_block_gapped(an->spectrum, an->block, an->power, &info);
@@ -309,8 +318,8 @@ static void analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
     if (an->checker && an->stats.blocks % an->cfg.fftw_check == 0)
         verify_transform(an);
     an->stats.blocks++;
-    if (an->last_block)
-        memcpy(an->last_block, an->block, n * sizeof *an->block);
+    if (an->spare)
+        an->last_block = an->block;
 
     if (!an->group_open) {
         an->group_open = true;
@@ -325,14 +334,23 @@ static void analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
         if (!span_since_reset(&an->cfg.average))
             an->group_open = false;
     }
+    return true;
 }
 
 /* The buffer is full: analyse it and keep its last n - hop positions. */
 static void block_done(vib_analyzer *an, vib_result_fn cb, void *ctx)
 {
-    analyse_block(an, cb, ctx);
+    bool transformed = analyse_block(an, cb, ctx);
     size_t keep = an->n - an->hop;
-    memmove(an->block, an->block + an->hop, keep * sizeof *an->block);
+    if (transformed && an->spare) {
+        /* The block just transformed (last_block) stays in place. */
+        memcpy(an->spare, an->block + an->hop, keep * sizeof *an->block);
+        double *t = an->block;
+        an->block = an->spare;
+        an->spare = t;
+    } else {
+        memmove(an->block, an->block + an->hop, keep * sizeof *an->block);
+    }
     memmove(an->real, an->real + an->hop, keep);
     an->fill = keep;
     an->seen = keep;

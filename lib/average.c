@@ -116,6 +116,20 @@ void vib_averager_destroy(vib_averager *avg)
     free(avg);
 }
 
+/* acc += (power - acc) w, line by line, written so that GCC vectorises it at
+ * -O2 (restrict parameters, a main loop over a multiple of 4, not inlined):
+ * the same arithmetic as the plain loop. */
+static __attribute__((noinline)) void running_mean(double *restrict acc,
+                                                   const double *restrict power, double w,
+                                                   size_t lines)
+{
+    size_t m = lines & ~(size_t)3;
+    for (size_t k = 0; k < m; k++)
+        acc[k] += (power[k] - acc[k]) * w;
+    for (size_t k = m; k < lines; k++)
+        acc[k] += (power[k] - acc[k]) * w;
+}
+
 bool vib_averager_add(vib_averager *avg, const double *power)
 {
     size_t lines = avg->lines;
@@ -135,16 +149,12 @@ bool vib_averager_add(vib_averager *avg, const double *power)
     case VIB_AVG_LINEAR: {
         /* A running mean: equal to sum/count, without a sum that grows
          * unboundedly for linear alone. */
-        double w = 1.0 / c;
-        for (size_t k = 0; k < lines; k++)
-            acc[k] += (power[k] - acc[k]) * w;
+        running_mean(acc, power, 1.0 / c, lines);
         avg->complete = avg->spec.k > 0 && c == avg->spec.k;
         break;
     }
     case VIB_AVG_EXP: {
-        double w = 1.0 / (c < avg->spec.k ? c : avg->spec.k);
-        for (size_t k = 0; k < lines; k++)
-            acc[k] += (power[k] - acc[k]) * w;
+        running_mean(acc, power, 1.0 / (c < avg->spec.k ? c : avg->spec.k), lines);
         avg->complete = true;
         break;
     }

@@ -9,9 +9,15 @@
  * input of even length N is packed into N/2 complex points and untangled
  * afterwards; odd N runs a complex transform of size N.
  *
- * The butterflies are written once on GCC vector types; they are compiled
- * twice, for the baseline ISA and for AVX2, and the plan picks one at
- * creation (the portable one on request, so that both are testable).
+ * The butterflies are written once on GCC vector types (dft_bfly.h, included
+ * for 4- and 8-wide vectors); the stages are compiled three times, for the
+ * baseline ISA, for AVX2 and for AVX-512 (which adds 8-wide kernels at
+ * strides that are a multiple of 8 and gives the 4-wide ones 32 registers),
+ * and the plan picks one at creation (a lesser one on request, so that each
+ * is testable).  The complex transform runs in the plan's own buffers, placed
+ * at staggered offsets from 4 KiB boundaries so that the power-of-two strides
+ * of the stages do not pile every stream of a butterfly onto one cache set;
+ * the untangling of the real packing writes the caller's arrays.
  */
 #include "dft.h"
 
@@ -181,156 +187,18 @@ static int cfft_init(cfft *f, size_t n)
 
 /* ---- butterflies ------------------------------------------------------- */
 
-/* In-place DFT of size r over ar/ai (lane-wise), exp(-2 pi i / r) kernel. */
-INLINE void bfly(const stage *st, int r, vd *ar, vd *ai)
-{
-    switch (r) {
-    case 2: {
-        vd tr = ar[0] - ar[1], ti = ai[0] - ai[1];
-        ar[0] += ar[1];
-        ai[0] += ai[1];
-        ar[1] = tr;
-        ai[1] = ti;
-        return;
-    }
-    case 4: {
-        vd t0r = ar[0] + ar[2], t0i = ai[0] + ai[2];
-        vd t1r = ar[0] - ar[2], t1i = ai[0] - ai[2];
-        vd t2r = ar[1] + ar[3], t2i = ai[1] + ai[3];
-        vd t3r = ar[1] - ar[3], t3i = ai[1] - ai[3];
-        ar[0] = t0r + t2r;
-        ai[0] = t0i + t2i;
-        ar[2] = t0r - t2r;
-        ai[2] = t0i - t2i;
-        ar[1] = t1r + t3i;
-        ai[1] = t1i - t3r;
-        ar[3] = t1r - t3i;
-        ai[3] = t1i + t3r;
-        return;
-    }
-    case 8: {
-        const double h = M_SQRT1_2;
-        /* two radix-4 on even and odd samples, then combine with w8^k */
-        vd e0r = ar[0] + ar[4], e0i = ai[0] + ai[4];
-        vd e1r = ar[0] - ar[4], e1i = ai[0] - ai[4];
-        vd e2r = ar[2] + ar[6], e2i = ai[2] + ai[6];
-        vd e3r = ar[2] - ar[6], e3i = ai[2] - ai[6];
-        vd E0r = e0r + e2r, E0i = e0i + e2i;
-        vd E2r = e0r - e2r, E2i = e0i - e2i;
-        vd E1r = e1r + e3i, E1i = e1i - e3r;
-        vd E3r = e1r - e3i, E3i = e1i + e3r;
-        vd o0r = ar[1] + ar[5], o0i = ai[1] + ai[5];
-        vd o1r = ar[1] - ar[5], o1i = ai[1] - ai[5];
-        vd o2r = ar[3] + ar[7], o2i = ai[3] + ai[7];
-        vd o3r = ar[3] - ar[7], o3i = ai[3] - ai[7];
-        vd O0r = o0r + o2r, O0i = o0i + o2i;
-        vd O2r = o0r - o2r, O2i = o0i - o2i;
-        vd O1r = o1r + o3i, O1i = o1i - o3r;
-        vd O3r = o1r - o3i, O3i = o1i + o3r;
-        /* w8 = (1 - i)/sqrt2, w8^2 = -i, w8^3 = -(1 + i)/sqrt2 */
-        vd P1r = (O1r + O1i) * h, P1i = (O1i - O1r) * h;
-        vd P2r = O2i, P2i = -O2r;
-        vd P3r = (O3i - O3r) * h, P3i = -(O3r + O3i) * h;
-        ar[0] = E0r + O0r;
-        ai[0] = E0i + O0i;
-        ar[4] = E0r - O0r;
-        ai[4] = E0i - O0i;
-        ar[1] = E1r + P1r;
-        ai[1] = E1i + P1i;
-        ar[5] = E1r - P1r;
-        ai[5] = E1i - P1i;
-        ar[2] = E2r + P2r;
-        ai[2] = E2i + P2i;
-        ar[6] = E2r - P2r;
-        ai[6] = E2i - P2i;
-        ar[3] = E3r + P3r;
-        ai[3] = E3i + P3i;
-        ar[7] = E3r - P3r;
-        ai[7] = E3i - P3i;
-        return;
-    }
-    case 3: {
-        const double k = 0.86602540378443864676; /* sqrt(3)/2 */
-        vd sr = ar[1] + ar[2], si = ai[1] + ai[2];
-        vd dr = ar[1] - ar[2], di = ai[1] - ai[2];
-        vd mr = ar[0] - 0.5 * sr, mi = ai[0] - 0.5 * si;
-        ar[0] += sr;
-        ai[0] += si;
-        ar[1] = mr + k * di;
-        ai[1] = mi - k * dr;
-        ar[2] = mr - k * di;
-        ai[2] = mi + k * dr;
-        return;
-    }
-    case 5: {
-        const double c1 = st->rc[1], c2 = st->rc[2], s1 = st->rs[1], s2 = st->rs[2];
-        vd s1r = ar[1] + ar[4], s1i = ai[1] + ai[4];
-        vd d1r = ar[1] - ar[4], d1i = ai[1] - ai[4];
-        vd s2r = ar[2] + ar[3], s2i = ai[2] + ai[3];
-        vd d2r = ar[2] - ar[3], d2i = ai[2] - ai[3];
-        vd m1r = ar[0] + c1 * s1r + c2 * s2r, m1i = ai[0] + c1 * s1i + c2 * s2i;
-        vd m2r = ar[0] + c2 * s1r + c1 * s2r, m2i = ai[0] + c2 * s1i + c1 * s2i;
-        vd n1r = s1 * d1r + s2 * d2r, n1i = s1 * d1i + s2 * d2i;
-        vd n2r = s2 * d1r - s1 * d2r, n2i = s2 * d1i - s1 * d2i;
-        ar[0] += s1r + s2r;
-        ai[0] += s1i + s2i;
-        ar[1] = m1r + n1i;
-        ai[1] = m1i - n1r;
-        ar[4] = m1r - n1i;
-        ai[4] = m1i + n1r;
-        ar[2] = m2r + n2i;
-        ai[2] = m2i - n2r;
-        ar[3] = m2r - n2i;
-        ai[3] = m2i + n2r;
-        return;
-    }
-    default: {
-        /* odd prime r: pair j with r - j, c_t = m_t -+ i n_t */
-        int hr = r / 2;
-        vd sr[MAX_RADIX / 2 + 1], si[MAX_RADIX / 2 + 1], dr[MAX_RADIX / 2 + 1], di[MAX_RADIX / 2 + 1];
-        vd x0r = ar[0], x0i = ai[0];
-        vd totr = x0r, toti = x0i;
-        UNROLL
-        for (int j = 1; j <= hr; j++) {
-            sr[j] = ar[j] + ar[r - j];
-            si[j] = ai[j] + ai[r - j];
-            dr[j] = ar[j] - ar[r - j];
-            di[j] = ai[j] - ai[r - j];
-            totr += sr[j];
-            toti += si[j];
-        }
-        ar[0] = totr;
-        ai[0] = toti;
-        UNROLL
-        for (int t = 1; t <= hr; t++) {
-            vd mr = x0r, mi = x0i, nr = (vd){0, 0, 0, 0}, ni = nr;
-            UNROLL
-            for (int j = 1; j <= hr; j++) {
-                int ph = (j * t) % r;
-                mr += st->rc[ph] * sr[j];
-                mi += st->rc[ph] * si[j];
-                nr += st->rs[ph] * dr[j];
-                ni += st->rs[ph] * di[j];
-            }
-            ar[t] = mr + ni;
-            ai[t] = mi - nr;
-            ar[r - t] = mr - ni;
-            ai[r - t] = mi + nr;
-        }
-        return;
-    }
-    }
-}
+#define VT vd
+#define BFLY bfly
+#define TWIDDLE twiddle
+#include "dft_bfly.h"
 
-INLINE void twiddle(int r, vd *ar, vd *ai, const vd *wr, const vd *wi)
-{
-    UNROLL
-    for (int t = 1; t < r; t++) {
-        vd xr = ar[t], xi = ai[t];
-        ar[t] = xr * wr[t] - xi * wi[t];
-        ai[t] = xr * wi[t] + xi * wr[t];
-    }
-}
+/* 8-wide vectors for the AVX-512 kernels: one vector is one cache line. */
+typedef double vd8 __attribute__((vector_size(64)));
+#define VL8 8
+#define VT vd8
+#define BFLY bfly8
+#define TWIDDLE twiddle8
+#include "dft_bfly.h"
 
 /* s a multiple of 4: four consecutive q share p (one twiddle, broadcast). */
 INLINE void stage_q(const stage *st, int r, const double *restrict xr, const double *restrict xi,
@@ -361,6 +229,41 @@ INLINE void stage_q(const stage *st, int r, const double *restrict xr, const dou
             for (int t = 0; t < r; t++) {
                 memcpy(orr + q + (size_t)t * s, &ar[t], sizeof(vd));
                 memcpy(oi + q + (size_t)t * s, &ai[t], sizeof(vd));
+            }
+        }
+    }
+}
+
+/* stage_q on 8-wide vectors (s a multiple of 8): each load and store is one
+ * whole cache line, which matters at the large power-of-two strides where
+ * every stream of a butterfly maps to the same cache set. */
+INLINE void stage_q8(const stage *st, int r, const double *restrict xr,
+                     const double *restrict xi, double *restrict yr, double *restrict yi)
+{
+    size_t m = st->m, s = st->s, sm = s * m, sr = s * (size_t)r;
+    for (size_t p = 0; p < m; p++) {
+        vd8 wr[MAX_RADIX + 1], wi[MAX_RADIX + 1];
+        UNROLL
+        for (int t = 1; t < r; t++) {
+            wr[t] = (vd8){0} + st->wr[(size_t)(t - 1) * m + p];
+            wi[t] = (vd8){0} + st->wi[(size_t)(t - 1) * m + p];
+        }
+        const double *ir = xr + s * p, *ii = xi + s * p;
+        double *orr = yr + sr * p, *oi = yi + sr * p;
+        for (size_t q = 0; q < s; q += VL8) {
+            vd8 ar[MAX_RADIX], ai[MAX_RADIX];
+            UNROLL
+            for (int j = 0; j < r; j++) {
+                memcpy(&ar[j], ir + q + (size_t)j * sm, sizeof(vd8));
+                memcpy(&ai[j], ii + q + (size_t)j * sm, sizeof(vd8));
+            }
+            bfly8(st, r, ar, ai);
+            if (p != 0)
+                twiddle8(r, ar, ai, wr, wi);
+            UNROLL
+            for (int t = 0; t < r; t++) {
+                memcpy(orr + q + (size_t)t * s, &ar[t], sizeof(vd8));
+                memcpy(oi + q + (size_t)t * s, &ai[t], sizeof(vd8));
             }
         }
     }
@@ -477,10 +380,12 @@ INLINE void stage_g(const stage *st, int r, size_t first, const double *restrict
 }
 
 INLINE void stage_r(const stage *st, int r, const double *xr, const double *xi, double *yr,
-                    double *yi)
+                    double *yi, int wide)
 {
     if (!xi) {
         stage_p(st, r, xr, NULL, yr, yi);
+    } else if (wide && st->s % VL8 == 0) {
+        stage_q8(st, r, xr, xi, yr, yi);
     } else if (st->s % VL == 0) {
         stage_q(st, r, xr, xi, yr, yi);
     } else {
@@ -496,42 +401,56 @@ INLINE void stage_r(const stage *st, int r, const double *xr, const double *xi, 
     }
 }
 
+/* wide: use the 8-wide kernels where the stride allows (AVX-512 only). */
 INLINE void run_stage_body(const stage *st, const double *xr, const double *xi, double *yr,
-                           double *yi)
+                           double *yi, int wide)
 {
     switch (st->r) {
-    case 2: stage_r(st, 2, xr, xi, yr, yi); break;
-    case 3: stage_r(st, 3, xr, xi, yr, yi); break;
-    case 4: stage_r(st, 4, xr, xi, yr, yi); break;
-    case 5: stage_r(st, 5, xr, xi, yr, yi); break;
-    case 8: stage_r(st, 8, xr, xi, yr, yi); break;
+    case 2: stage_r(st, 2, xr, xi, yr, yi, wide); break;
+    case 3: stage_r(st, 3, xr, xi, yr, yi, wide); break;
+    case 4: stage_r(st, 4, xr, xi, yr, yi, wide); break;
+    case 5: stage_r(st, 5, xr, xi, yr, yi, wide); break;
+    case 8: stage_r(st, 8, xr, xi, yr, yi, wide); break;
     default:   /* 7, 11, 13: one kernel with the radix at run time */
         if (st->r > MAX_RADIX)
             __builtin_unreachable();
-        stage_r(st, st->r, xr, xi, yr, yi);
+        stage_r(st, st->r, xr, xi, yr, yi, wide);
         break;
     }
 }
 
 /* The kernels are compiled once per instruction set; everything around them
- * is ordinary code that picks one through this flag. */
-__attribute__((target("avx2,fma"))) static void run_stage_avx2(const stage *st, const double *xr,
-                                                                const double *xi, double *yr,
-                                                                double *yi)
+ * is ordinary code that picks one through the plan's isa.  The AVX-512 build
+ * runs the 4-wide kernels with 32 vector registers (fewer spills) and the
+ * 8-wide ones at strides that are a multiple of 8. */
+enum { ISA_PORTABLE, ISA_AVX2, ISA_AVX512 };
+#define TARGET_AVX2 __attribute__((target("avx2,fma")))
+#define TARGET_AVX512 __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq")))
+
+TARGET_AVX512 static void run_stage_avx512(const stage *st, const double *xr, const double *xi,
+                                           double *yr, double *yi)
 {
-    run_stage_body(st, xr, xi, yr, yi);
+    run_stage_body(st, xr, xi, yr, yi, 1);
+}
+
+TARGET_AVX2 static void run_stage_avx2(const stage *st, const double *xr, const double *xi,
+                                       double *yr, double *yi)
+{
+    run_stage_body(st, xr, xi, yr, yi, 0);
 }
 
 static void run_stage_portable(const stage *st, const double *xr, const double *xi, double *yr,
                                double *yi)
 {
-    run_stage_body(st, xr, xi, yr, yi);
+    run_stage_body(st, xr, xi, yr, yi, 0);
 }
 
-static void run_stage(int avx2, const stage *st, const double *xr, const double *xi, double *yr,
+static void run_stage(int isa, const stage *st, const double *xr, const double *xi, double *yr,
                       double *yi)
 {
-    if (avx2)
+    if (isa == ISA_AVX512)
+        run_stage_avx512(st, xr, xi, yr, yi);
+    else if (isa == ISA_AVX2)
         run_stage_avx2(st, xr, xi, yr, yi);
     else
         run_stage_portable(st, xr, xi, yr, yi);
@@ -545,7 +464,7 @@ static int reads_interleaved(const cfft *f)
 
 /* in -> out; tmp is scratch; the three must be distinct.  in is not written.
  * ini == NULL: inr holds interleaved complex data (needs reads_interleaved). */
-static void cfft_exec(int avx2, const cfft *f, const double *inr, const double *ini, double *outr,
+static void cfft_exec(int isa, const cfft *f, const double *inr, const double *ini, double *outr,
                       double *outi, double *tmpr, double *tmpi)
 {
     if (f->nst == 0) {
@@ -559,7 +478,7 @@ static void cfft_exec(int avx2, const cfft *f, const double *inr, const double *
     for (int i = 0; i < f->nst; i++) {
         int to_out = (f->nst - 1 - i) % 2 == 0;
         double *dr = to_out ? outr : tmpr, *di = to_out ? outi : tmpi;
-        run_stage(avx2, &f->st[i], sr, si, dr, di);
+        run_stage(isa, &f->st[i], sr, si, dr, di);
         sr = dr;
         si = di;
     }
@@ -569,7 +488,7 @@ static void cfft_exec(int avx2, const cfft *f, const double *inr, const double *
 
 typedef struct {
     size_t n, m;
-    int avx2;
+    int isa;
     cfft inner;             /* size m, smooth */
     double *chr, *chi;      /* w_k = exp(-pi i k^2 / n), k < n */
     double *bhr, *bhi;      /* DFT of conj(w) wrapped to length m, over m */
@@ -602,13 +521,13 @@ static size_t convolution_size(size_t need)
 }
 
 
-static bluestein *blu_create(size_t n, int avx2)
+static bluestein *blu_create(size_t n, int isa)
 {
     bluestein *b = calloc(1, sizeof *b);
     if (!b)
         return NULL;
     b->n = n;
-    b->avx2 = avx2;
+    b->isa = isa;
     b->m = convolution_size(2 * n - 1);
     size_t m = b->m;
     if (cfft_init(&b->inner, m) != 0) {
@@ -639,7 +558,7 @@ static bluestein *blu_create(size_t n, int avx2)
             b->pi[m - k] = b->pi[k];
         }
     }
-    cfft_exec(b->avx2, &b->inner, b->pr, b->pi, b->bhr, b->bhi, b->rr, b->ri);
+    cfft_exec(b->isa, &b->inner, b->pr, b->pi, b->bhr, b->bhi, b->rr, b->ri);
     return b;
 }
 
@@ -656,13 +575,13 @@ static void blu_exec(bluestein *b, const double *inr, const double *ini, double 
     }
     memset(b->pr + n, 0, (m - n) * sizeof(double));
     memset(b->pi + n, 0, (m - n) * sizeof(double));
-    cfft_exec(b->avx2, &b->inner, b->pr, b->pi, b->qr, b->qi, b->rr, b->ri);
+    cfft_exec(b->isa, &b->inner, b->pr, b->pi, b->qr, b->qi, b->rr, b->ri);
     for (size_t k = 0; k < m; k++) {
         double xr = b->qr[k], xi = b->qi[k], hr = b->bhr[k], hi = b->bhi[k];
         b->qr[k] = xr * hr - xi * hi;
         b->qi[k] = -(xr * hi + xi * hr);
     }
-    cfft_exec(b->avx2, &b->inner, b->qr, b->qi, b->pr, b->pi, b->rr, b->ri);
+    cfft_exec(b->isa, &b->inner, b->qr, b->qi, b->pr, b->pi, b->rr, b->ri);
     for (size_t k = 0; k < n; k++) {
         double xr = b->pr[k], xi = -b->pi[k], wr = b->chr[k], wi = b->chi[k];
         outr[k] = xr * wr - xi * wi;
@@ -675,11 +594,12 @@ static void blu_exec(bluestein *b, const double *inr, const double *ini, double 
 struct vib_dft {
     size_t n, nc;           /* real size, complex size (n/2 or n) */
     int odd;
-    int avx2;               /* run the AVX2 kernels */
+    int isa;                /* ISA_*: which compiled kernels run */
     cfft fft;               /* when nc is smooth */
     bluestein *blu;         /* otherwise */
     double *ur, *ui;        /* exp(-2 pi i k / n), k = 0..n/4 (even n untangling) */
     double *ar, *ai, *br, *bi, *cr, *ci;   /* nc-point work buffers */
+    void *arena;            /* holds br, bi, cr, ci */
     double *zero;           /* odd n: the zero imaginary part of the input */
     char algo[96];
 };
@@ -691,7 +611,8 @@ void vib_dft_destroy(vib_dft *p)
     cfft_free(&p->fft);
     blu_free(p->blu);
     free(p->ur); free(p->ui);
-    free(p->ar); free(p->ai); free(p->br); free(p->bi); free(p->cr); free(p->ci);
+    free(p->ar); free(p->ai);
+    free(p->arena);
     free(p->zero);
     free(p);
 }
@@ -707,10 +628,12 @@ static void describe(vib_dft *p)
     if (f->nst == 0)
         snprintf(radices, sizeof radices, "1");
     const char *pack = p->odd ? "complex" : "real packed";
+    static const char *const isa_name[] = {"portable", "avx2", "avx512"};
     if (p->blu)
-        snprintf(p->algo, sizeof p->algo, "bluestein %zu via stockham %s, %s", p->nc, radices, pack);
+        snprintf(p->algo, sizeof p->algo, "bluestein %zu via stockham %s, %s, %s", p->nc, radices,
+                 pack, isa_name[p->isa]);
     else
-        snprintf(p->algo, sizeof p->algo, "stockham %s, %s", radices, pack);
+        snprintf(p->algo, sizeof p->algo, "stockham %s, %s, %s", radices, pack, isa_name[p->isa]);
 }
 
 vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
@@ -725,19 +648,35 @@ vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
     p->n = n;
     p->odd = n % 2;
     p->nc = p->odd ? n : n / 2;
-    p->avx2 = !(flags & VIB_DFT_PORTABLE) && __builtin_cpu_supports("avx2") &&
-              __builtin_cpu_supports("fma");
+    __builtin_cpu_init();
+    p->isa = ISA_PORTABLE;
+    if (!(flags & VIB_DFT_PORTABLE) && __builtin_cpu_supports("avx2") &&
+        __builtin_cpu_supports("fma")) {
+        p->isa = ISA_AVX2;
+        if (!(flags & VIB_DFT_NO_AVX512) && __builtin_cpu_supports("avx512f") &&
+            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
+            p->isa = ISA_AVX512;
+    }
     if (is_smooth(p->nc)) {
         if (cfft_init(&p->fft, p->nc) != 0)
             goto oom;
-    } else if (!(p->blu = blu_create(p->nc, p->avx2))) {
+    } else if (!(p->blu = blu_create(p->nc, p->isa))) {
         goto oom;
     }
     size_t nc = p->nc;
     p->ar = alloc_doubles(nc); p->ai = alloc_doubles(nc);
-    p->br = alloc_doubles(nc); p->bi = alloc_doubles(nc);
-    p->cr = alloc_doubles(nc); p->ci = alloc_doubles(nc);
-    if (!p->ar || !p->ai || !p->br || !p->bi || !p->cr || !p->ci)
+    /* br, bi, cr, ci in one arena, each starting 17 cache lines further
+     * from a 4 KiB (and 64 KiB) boundary than the last: the Stockham stages
+     * read and write at strides of n/r points, for powers of two a multiple
+     * of 4 KiB, and four arrays on the same offset would share one L1 set */
+    size_t slot = (nc * sizeof(double) + 4095) / 4096 * 4096 + 4096;
+    if (!(p->arena = aligned_alloc(4096, 4 * slot)))
+        goto oom;
+    double *bufs[4];
+    for (size_t k = 0; k < 4; k++)
+        bufs[k] = (double *)((char *)p->arena + k * slot + k * 17 * 64);
+    p->br = bufs[0]; p->bi = bufs[1]; p->cr = bufs[2]; p->ci = bufs[3];
+    if (!p->ar || !p->ai)
         goto oom;
     if (p->odd) {
         if (!(p->zero = calloc(n, sizeof(double))))
@@ -770,17 +709,18 @@ static void complex_exec(vib_dft *p, const double *inr, const double *ini, doubl
     if (p->blu)
         blu_exec(p->blu, inr, ini, outr, outi);
     else
-        cfft_exec(p->avx2, &p->fft, inr, ini, outr, outi, tmpr, tmpi);
+        cfft_exec(p->isa, &p->fft, inr, ini, outr, outi, tmpr, tmpi);
 }
 
 /* Z = FFT_{n/2}(x[2j] + i x[2j+1]) in re/im (n/2 entries) becomes X_0..X_{n/2},
  * scaled by sc (imaginary parts also by sgn):
  *   X_k = E_k + W^k O_k,  X_{h-k} = conj(E_k - W^k O_k),
  *   E_k = (Z_k + conj Z_{h-k}) / 2,  O_k = (Z_k - conj Z_{h-k}) / 2i. */
-INLINE void untangle_body(const vib_dft *p, double *re, double *im, double sc, double sgn)
+INLINE void untangle_body(const vib_dft *p, const double *zr, const double *zi, double *re,
+                          double *im, double sc, double sgn)
 {
     size_t h = p->nc;
-    double z0r = re[0], z0i = im[0];
+    double z0r = zr[0], z0i = zi[0];
     re[0] = (z0r + z0i) * sc;
     im[0] = 0;
     re[h] = (z0r - z0i) * sc;
@@ -792,10 +732,10 @@ INLINE void untangle_body(const vib_dft *p, double *re, double *im, double sc, d
     for (; k + 2 * VL <= j + 1; k += VL, j -= VL) {
         const vi rev = {3, 2, 1, 0};
         vd zkr, zki, zjr, zji, wr, wi;
-        memcpy(&zkr, re + k, sizeof(vd));
-        memcpy(&zki, im + k, sizeof(vd));
-        memcpy(&zjr, re + j - (VL - 1), sizeof(vd));
-        memcpy(&zji, im + j - (VL - 1), sizeof(vd));
+        memcpy(&zkr, zr + k, sizeof(vd));
+        memcpy(&zki, zi + k, sizeof(vd));
+        memcpy(&zjr, zr + j - (VL - 1), sizeof(vd));
+        memcpy(&zji, zi + j - (VL - 1), sizeof(vd));
         memcpy(&wr, p->ur + k, sizeof(vd));
         memcpy(&wi, p->ui + k, sizeof(vd));
         zjr = __builtin_shuffle(zjr, rev);
@@ -813,7 +753,7 @@ INLINE void untangle_body(const vib_dft *p, double *re, double *im, double sc, d
         memcpy(im + j - (VL - 1), &xji, sizeof(vd));
     }
     for (; k <= j; k++, j--) {
-        double zkr = re[k], zki = im[k], zjr = re[j], zji = im[j];
+        double zkr = zr[k], zki = zi[k], zjr = zr[j], zji = zi[j];
         double er = zkr + zjr, ei = zki - zji;       /* 2 E_k */
         double dr = zkr - zjr, di = zki + zji;       /* 2i O_k = d  ->  O = (di - i dr)/2 */
         double or_ = di, oi = -dr;
@@ -826,15 +766,22 @@ INLINE void untangle_body(const vib_dft *p, double *re, double *im, double sc, d
     }
 }
 
-__attribute__((target("avx2,fma"))) static void untangle_avx2(const vib_dft *p, double *re,
-                                                               double *im, double sc, double sgn)
+TARGET_AVX512 static void untangle_avx512(const vib_dft *p, const double *zr, const double *zi,
+                                          double *re, double *im, double sc, double sgn)
 {
-    untangle_body(p, re, im, sc, sgn);
+    untangle_body(p, zr, zi, re, im, sc, sgn);
 }
 
-static void untangle_portable(const vib_dft *p, double *re, double *im, double sc, double sgn)
+TARGET_AVX2 static void untangle_avx2(const vib_dft *p, const double *zr, const double *zi,
+                                      double *re, double *im, double sc, double sgn)
 {
-    untangle_body(p, re, im, sc, sgn);
+    untangle_body(p, zr, zi, re, im, sc, sgn);
+}
+
+static void untangle_portable(const vib_dft *p, const double *zr, const double *zi, double *re,
+                              double *im, double sc, double sgn)
+{
+    untangle_body(p, zr, zi, re, im, sc, sgn);
 }
 
 static void r2c_scaled(vib_dft *p, const double *x, double *re, double *im, double sc, double sgn)
@@ -848,19 +795,24 @@ static void r2c_scaled(vib_dft *p, const double *x, double *re, double *im, doub
         }
         return;
     }
+    /* the complex transform lands in the plan's own buffers (their offsets
+     * keep its power-of-two strides off a single cache set, whatever the
+     * caller's alignment); the untangling writes the caller's arrays */
     if (!p->blu && reads_interleaved(&p->fft)) {
-        cfft_exec(p->avx2, &p->fft, x, NULL, re, im, p->br, p->bi);
+        cfft_exec(p->isa, &p->fft, x, NULL, p->br, p->bi, p->cr, p->ci);
     } else {
         for (size_t j = 0; j < p->nc; j++) {
             p->ar[j] = x[2 * j];
             p->ai[j] = x[2 * j + 1];
         }
-        complex_exec(p, p->ar, p->ai, re, im, p->br, p->bi);
+        complex_exec(p, p->ar, p->ai, p->br, p->bi, p->cr, p->ci);
     }
-    if (p->avx2)
-        untangle_avx2(p, re, im, sc, sgn);
+    if (p->isa == ISA_AVX512)
+        untangle_avx512(p, p->br, p->bi, re, im, sc, sgn);
+    else if (p->isa == ISA_AVX2)
+        untangle_avx2(p, p->br, p->bi, re, im, sc, sgn);
     else
-        untangle_portable(p, re, im, sc, sgn);
+        untangle_portable(p, p->br, p->bi, re, im, sc, sgn);
 }
 
 void vib_dft_r2c(vib_dft *p, const double *x, double *re, double *im)

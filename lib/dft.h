@@ -25,9 +25,11 @@ typedef struct vib_dft vib_dft;
 vib_dft *vib_dft_create(size_t n, vib_error *err);
 
 /* Flags for vib_dft_create_ex.  VIB_DFT_PORTABLE forces the baseline-ISA code
- * path even where the AVX2 one could run (both give the same numbers to
- * rounding; tests exercise each). */
+ * path even where a SIMD one could run; VIB_DFT_NO_AVX512 stops at AVX2 where
+ * the CPU also has AVX-512 (all paths give the same numbers to rounding; tests
+ * exercise each). */
 #define VIB_DFT_PORTABLE 1u
+#define VIB_DFT_NO_AVX512 2u
 vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err);
 void vib_dft_destroy(vib_dft *plan);
 

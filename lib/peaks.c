@@ -222,10 +222,45 @@ static double peak_magnitude(const vib_peak_finder *pf, const vib_peak *p)
     return pf->power_like ? sqrt(p->value) : p->value;
 }
 
-static int by_value_desc(const void *pa, const void *pb)
+/* Candidates are taken largest first, equal values by ascending line (the
+ * order a stable sort by value gives): a, then b? */
+static bool goes_first(const candidate *a, const candidate *b)
 {
-    double a = ((const candidate *)pa)->v, b = ((const candidate *)pb)->v;
-    return (a < b) - (a > b);
+    return a->v > b->v || (a->v == b->v && a->k < b->k);
+}
+
+static void sift_down(candidate *h, size_t count, size_t i)
+{
+    candidate c = h[i];
+    for (;;) {
+        size_t child = 2 * i + 1;
+        if (child >= count)
+            break;
+        if (child + 1 < count && goes_first(&h[child + 1], &h[child]))
+            child++;
+        if (!goes_first(&h[child], &c))
+            break;
+        h[i] = h[child];
+        i = child;
+    }
+    h[i] = c;
+}
+
+/* The candidates as a heap, the first one on top: O(count), so that only the
+ * few taken cost a sort step (O(log count) each) rather than all of them. */
+static void heap_make(candidate *h, size_t count)
+{
+    for (size_t i = count / 2; i-- > 0;)
+        sift_down(h, count, i);
+}
+
+/* Takes the top off the heap of *count candidates. */
+static candidate heap_pop(candidate *h, size_t *count)
+{
+    candidate top = h[0];
+    h[0] = h[--*count];
+    sift_down(h, *count, 0);
+    return top;
 }
 
 size_t vib_peaks_find(const vib_peak_finder *pf, const double *values, size_t lines,
@@ -247,14 +282,15 @@ size_t vib_peaks_find(const vib_peak_finder *pf, const double *values, size_t li
     }
     if (nc == 0)
         return 0;
-    qsort(pf->cand, nc, sizeof *pf->cand, by_value_desc);
+    heap_make(pf->cand, nc);
     double floor_v = floor_rel > 0 ? floor_rel * pf->cand[0].v : 0;
-    while (nc > 0 && pf->cand[nc - 1].v < floor_v)
-        nc--;
 
     size_t found = 0;
-    for (size_t c = 0; c < nc && found < kmax; c++) {
-        size_t k = pf->cand[c].k;
+    while (nc > 0 && found < kmax) {
+        candidate next = heap_pop(pf->cand, &nc);
+        if (next.v < floor_v)
+            break;   /* so are all the others */
+        size_t k = next.k;
         double bin, amp;
         if (2 * k == n) {
             /* At the Nyquist line the tone and its image coincide: no offset

@@ -204,19 +204,58 @@ double vib_spectrum_df(const vib_spectrum *sp) { return sp->df; }
 const double *vib_spectrum_window(const vib_spectrum *sp) { return sp->window; }
 const vib_window_props *vib_spectrum_window_props(const vib_spectrum *sp) { return &sp->props; }
 
+/* The per-block loops, written so that the compiler vectorises them at -O2
+ * (restrict parameters, a main loop over a multiple of 4, not inlined: once
+ * inlined, GCC 12 no longer sees the restrict and keeps them scalar): the
+ * same products, in the same order, as the plain loops. */
+#define VECTOR_LOOP __attribute__((noinline))
+static VECTOR_LOOP void multiply(double *restrict out, const double *restrict x, const double *restrict w,
+                     size_t n)
+{
+    size_t m = n & ~(size_t)3;
+    for (size_t i = 0; i < m; i++)
+        out[i] = x[i] * w[i];
+    for (size_t i = m; i < n; i++)
+        out[i] = x[i] * w[i];
+}
+
+static VECTOR_LOOP void multiply_in_place(double *restrict x, const double *restrict w, size_t n)
+{
+    size_t m = n & ~(size_t)3;
+    for (size_t i = 0; i < m; i++)
+        x[i] *= w[i];
+    for (size_t i = m; i < n; i++)
+        x[i] *= w[i];
+}
+
+/* c_k^2 -> power domain: every line with the inside factor, then the edge
+ * lines (DC, and Nyquist for even n) redone with theirs. */
+static VECTOR_LOOP void lines_to_power(const double *restrict a, const double *restrict b,
+                           double *restrict power, size_t lines, size_t n, double inside,
+                           double edge)
+{
+    size_t m = lines & ~(size_t)3;
+    for (size_t k = 0; k < m; k++)
+        power[k] = (a[k] * a[k] + b[k] * b[k]) * inside;
+    for (size_t k = m; k < lines; k++)
+        power[k] = (a[k] * a[k] + b[k] * b[k]) * inside;
+    power[0] = (a[0] * a[0] + b[0] * b[0]) * edge;
+    if (n % 2 == 0)
+        power[n / 2] = (a[n / 2] * a[n / 2] + b[n / 2] * b[n / 2]) * edge;
+}
+
 void vib_spectrum_block(vib_spectrum *sp, const double *x, double *power)
 {
     size_t n = sp->cfg.n;
-    memcpy(sp->work, x, n * sizeof *x);
-    vib_detrend_apply(sp->cfg.detrend, sp->work, n);
-    for (size_t i = 0; i < n; i++)
-        sp->work[i] *= sp->window[i];
-    vib_dft_ls(sp->plan, sp->work, sp->a, sp->b);
-    for (size_t k = 0; k < sp->lines; k++) {
-        bool edge = k == 0 || 2 * k == n;
-        double c2 = sp->a[k] * sp->a[k] + sp->b[k] * sp->b[k];
-        power[k] = c2 * (edge ? sp->scale_edge : sp->scale_inside);
+    if (sp->cfg.detrend == VIB_DETREND_NONE) {
+        multiply(sp->work, x, sp->window, n);   /* copy and window in one pass */
+    } else {
+        memcpy(sp->work, x, n * sizeof *x);
+        vib_detrend_apply(sp->cfg.detrend, sp->work, n);
+        multiply_in_place(sp->work, sp->window, n);
     }
+    vib_dft_ls(sp->plan, sp->work, sp->a, sp->b);
+    lines_to_power(sp->a, sp->b, power, sp->lines, n, sp->scale_inside, sp->scale_edge);
 }
 
 /* Re X_j and -Im X_j at j = 2k (mod n) of a real signal's transform, of

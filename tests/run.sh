@@ -2,10 +2,12 @@
 # Runs the unit tests (every build/tests/test_* binary, cmocka), the
 # cross-checks and integration tests (tests/cross, tests/integration: pytest
 # under Debian's python3) and the VM suite (tests/vm: the CAN scenarios on a
-# real kernel CAN stack in qemu, one count per scenario), then prints one
+# real kernel CAN stack in qemu, one count per scenario), the fuzz corpora
+# (tests/fuzz: every corpus and regression file replayed through each fuzz
+# target built without libFuzzer, one count per target), then prints one
 # summary: "N passed, N failed[, N skipped]".  Exit status 0 only if nothing
 # failed.
-# Usage: tests/run.sh [unit|cross|vm]   (default: all three)
+# Usage: tests/run.sh [unit|fuzz|cross|vm]   (default: all four)
 set -u
 BUILD=${BUILD:-build}
 PYTHON=${PYTHON:-/usr/bin/python3}
@@ -39,6 +41,23 @@ if [ "$what" = all ] || [ "$what" = unit ]; then
         failed=$((failed + f))
         [ "$f" -eq 0 ] || failed_names="$failed_names $name"
     done
+fi
+
+if [ "$what" = all ] || [ "$what" = fuzz ]; then
+    # Every seed corpus and regression input through each fuzz target, built
+    # without libFuzzer (tests/fuzz/run.sh replay): one count per target.
+    echo "== fuzz corpora replayed (tests/fuzz)"
+    tests/fuzz/run.sh replay "$BUILD" >"$log" 2>&1
+    rc=$?
+    cat "$log"
+    p=$(grep -c '^fuzz_[a-z_]*: [0-9]* inputs replayed, ok$' "$log")
+    f=$(grep -c '^fuzz_[a-z_]*: FAILED' "$log")
+    if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
+        f=1   # the replay build itself broke
+    fi
+    passed=$((passed + p))
+    failed=$((failed + f))
+    [ "$f" -eq 0 ] || failed_names="$failed_names fuzz"
 fi
 
 if [ "$what" = all ] || [ "$what" = cross ]; then

@@ -7,6 +7,7 @@
 
 #include <zmq.h>
 
+#include "common/curve_client.h"
 #include "common/remote_opts.h"
 #include "msg_json.h"
 #include "query_msg.h"
@@ -180,6 +181,11 @@ int vibc_query(const char *endpoint, int timeout_ms, const json_t *request, vibc
     long long maxmsg = VIBC_REPLY_FRAME_MAX;
     zmq_setsockopt(sock, ZMQ_LINGER, &zero, sizeof zero);
     zmq_setsockopt(sock, ZMQ_MAXMSGSIZE, &maxmsg, sizeof maxmsg);
+    vib_error cerr;
+    if (vibc_curve_apply(sock, &cerr)) {
+        rc = vib_fail(err, VIBC_EXIT_USAGE, "%s", cerr.msg);
+        goto out;
+    }
     if (zmq_connect(sock, endpoint) != 0) {
         rc = vib_fail(err, VIBC_EXIT_NO_DAEMON, "cannot connect to '%s': %s", endpoint,
                       zmq_strerror(errno));

@@ -7,7 +7,9 @@
  * reply, or a reply that is not a JSON object with a boolean "ok", is
  * VIBC_EXIT_REPLY with err holding the error text; no reply within the
  * timeout (or an endpoint libzmq refuses) is VIBC_EXIT_NO_DAEMON with err
- * naming the endpoint. */
+ * naming the endpoint.  With CURVE keys set (common/curve_client.h) the
+ * socket is a CURVE client; a daemon that refuses the key never answers,
+ * which is the same timeout. */
 #ifndef VIBC_QUERY_CLIENT_H
 #define VIBC_QUERY_CLIENT_H
 

@@ -2,12 +2,15 @@
 
 #include <string.h>
 
+#include "common/curve_client.h"
 #include "common/numparse.h"
 
 const char vibc_remote_opts_help[] =
     "  -e, --endpoint E  the daemon's query endpoint (default " VIBC_DEFAULT_QUERY ")\n"
     "  --timeout MS      give up waiting for the daemon after MS ms (default 2000)\n"
     "  --format F        json, csv or table\n"
+    "  --curve-key FILE  CURVE: this client's secret certificate (NAME.key_secret)\n"
+    "  --server-key KEY  CURVE: the daemon's public key (Z85, or its .key file)\n"
     "exit status: 0 ok, 1 error reply, 2 no daemon answering (or a bad command line)\n";
 
 void vibc_remote_opts_init(vibc_remote_opts *o, vibc_format default_format)
@@ -56,5 +59,14 @@ int vibc_remote_opt(vibc_remote_opts *o, int argc, char **argv, int *i, vib_erro
         return r;
     if ((r = vibc_opt_value("--format", argc, argv, i, &val, err)) == 1)
         return vibc_format_parse(val, &o->format, err) ? err->code : 1;
+    if (r)
+        return r;
+    /* CURVE keys: kept for the process (common/curve_client.h). */
+    if ((r = vibc_opt_value("--curve-key", argc, argv, i, &val, err)) == 1)
+        return vibc_curve_client_key(val, err) ? err->code : 1;
+    if (r)
+        return r;
+    if ((r = vibc_opt_value("--server-key", argc, argv, i, &val, err)) == 1)
+        return vibc_curve_server_key(val, err) ? err->code : 1;
     return r;
 }

@@ -38,7 +38,9 @@ int vibc_opt_value(const char *name, int argc, char **argv, int *i, const char *
                    vib_error *err);
 
 /* Consumes argv[*i] (and its value) if it is a shared option: 1 consumed,
- * 0 not a shared option, < 0 a bad value (err names option and value). */
+ * 0 not a shared option, < 0 a bad value (err names option and value).
+ * --curve-key and --server-key set the process's CURVE keys
+ * (common/curve_client.h), which every vibc_query then uses. */
 int vibc_remote_opt(vibc_remote_opts *o, int argc, char **argv, int *i, vib_error *err);
 
 /* The lines of --help that describe the shared options. */

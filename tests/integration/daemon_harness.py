@@ -65,24 +65,16 @@ class Daemon:
         self.proc = None
         self._sub = None
         self._push = None
-        for _attempt in range(5):   # a port taken between choosing and binding: retry
+
+        def start():
             self.ports = tuple(free_ports(3))
             self.write_config()
             self.proc = subprocess.Popen([VIBD, "-c", str(self.conf)], cwd=tmp_path,
                                          stdout=subprocess.DEVNULL,
                                          stderr=open(self.log, "w"),
                                          env={**os.environ, **(env or {})})
-            try:
-                wait_for(lambda: self.proc.poll() is not None or self.try_status(),
-                         "vibd to answer")
-            except AssertionError:
-                self.proc.kill()
-                raise
-            if self.proc.poll() is None:
-                return
-            if "cannot bind" not in self.stderr():
-                raise AssertionError(f"vibd exited with {self.proc.returncode}:\n{self.stderr()}")
-        raise AssertionError("vibd could not bind ephemeral ports 5 times")
+            return self.proc
+        start_until_bound(start, self.try_status, self.stderr, "vibd", "vibd to answer")
 
     def write_config(self, analysis=None, extra=None, daemon_extra=None, text=None):
         if text is None:
@@ -100,16 +92,7 @@ class Daemon:
     # ---- queries ----
     def request(self, frames, dealer=False, timeout=WAIT_S):
         """Sends one request (bytes, or a list of frames); returns the reply frames."""
-        s = self.ctx.socket(zmq.DEALER if dealer else zmq.REQ)
-        s.setsockopt(zmq.LINGER, 0)
-        s.connect(self.endpoint("query"))
-        try:
-            s.send_multipart(frames if isinstance(frames, list) else [frames])
-            if not s.poll(int(timeout * 1000)):
-                raise AssertionError(f"no reply within {timeout} s to {frames!r:.200}")
-            return s.recv_multipart()
-        finally:
-            s.close()
+        return request_frames(self.ctx, self.endpoint("query"), frames, dealer, timeout)
 
     def query(self, req, **kw):
         frames = self.request(json.dumps(req).encode(), **kw)
@@ -240,3 +223,97 @@ def write_wav(path, samples, fs):
         body += b"fact" + struct.pack("<II", 4, samples.shape[0])
     body += b"data" + struct.pack("<I", len(data)) + data
     path.write_bytes(b"RIFF" + struct.pack("<I", len(body)) + body)
+
+
+# ---- accounting (docs/reliability.md, ## Accounting) ----
+def accounting_problems(st):
+    """The breaches of samples_in = analysed + pending + sum(dropped) in a
+    status reply, per channel and per source (its "accounting" object)."""
+    bad = []
+    for c in st["channels"]:
+        total = c["samples_analysed"] + c["samples_pending"] + sum(c["dropped"].values())
+        if c["samples_in"] != total:
+            bad.append(f"channel {c['name']}: samples_in {c['samples_in']} != analysed "
+                       f"{c['samples_analysed']} + pending {c['samples_pending']} + dropped "
+                       f"{c['dropped']}")
+    for s in st["sources"]:
+        a = s.get("accounting")
+        if a is None:
+            bad.append(f"source {s['name']}: no accounting object")
+            continue
+        total = a["samples_analysed"] + a["samples_pending"] + sum(a["dropped"].values())
+        if a["samples_in"] != total:
+            bad.append(f"source {s['name']}: samples_in {a['samples_in']} != analysed "
+                       f"{a['samples_analysed']} + pending {a['samples_pending']} + dropped "
+                       f"{a['dropped']}")
+    return bad
+
+
+def check_accounting(d_or_status):
+    """Asserts the accounting identity for every channel and source of a
+    Daemon (its status now) or of a status reply; returns the status."""
+    st = d_or_status.status() if hasattr(d_or_status, "status") else d_or_status
+    bad = accounting_problems(st)
+    assert not bad, "accounting identity broken:\n" + "\n".join(bad)
+    return st
+
+
+def check_unaffected(d, channel="alive", fs=4096.0, n=None):
+    """The daemon still answers and still analyses: a tone pushed on a fresh
+    channel comes out as a spectrum on the PUB socket at its frequency.  n:
+    samples to push (default 8192, enough for any block up to 4096 at
+    overlap 0.5 and an average of 3).  Checks the accounting too."""
+    count = n or 8192
+    f0 = fs / 8
+    x = (0.5 * np.sin(2 * np.pi * f0 * np.arange(count) / fs)).astype("<f4")
+    d.subscriber()
+    d.push({"channel": channel, "fs": fs, "format": "f32le"}, x.tobytes())
+    h, _ = d.next_spectrum(channel)
+    assert abs(max(h["peaks"], key=lambda p: p["value"])["freq_hz"] - f0) <= h["df"], h["peaks"]
+    assert d.proc.poll() is None, "vibd died"
+    return check_accounting(d)
+
+
+def rss_kib(pid):
+    """Resident set size of a process, KiB (from /proc)."""
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    raise AssertionError(f"no VmRSS for pid {pid}")
+
+
+# ---- processes on ephemeral ports, requests (vibd, vibd --proxy) ----
+def start_until_bound(start, ready, stderr, name, waiting, attempts=5):
+    """Starts a process that binds freshly chosen ephemeral ports: start()
+    chooses them, writes the config and returns the Popen; then waits until
+    ready() or the process exits.  One that exits saying "cannot bind" (a port
+    taken between choosing and binding) is started again, at most attempts
+    times; any other exit fails with stderr().  Returns the running Popen."""
+    for _attempt in range(attempts):
+        proc = start()
+        try:
+            wait_for(lambda: proc.poll() is not None or ready(), waiting)
+        except AssertionError:
+            proc.kill()
+            raise
+        if proc.poll() is None:
+            return proc
+        if "cannot bind" not in stderr():
+            raise AssertionError(f"{name} exited with {proc.returncode}:\n{stderr()}")
+    raise AssertionError(f"{name} could not bind ephemeral ports {attempts} times")
+
+
+def request_frames(ctx, endpoint, frames, dealer=False, timeout=WAIT_S, who=""):
+    """Sends one request (bytes, or a list of frames) from a fresh REQ (or
+    DEALER) socket; returns the reply frames.  who: " from X" in the error."""
+    s = ctx.socket(zmq.DEALER if dealer else zmq.REQ)
+    s.setsockopt(zmq.LINGER, 0)
+    s.connect(endpoint)
+    try:
+        s.send_multipart(frames if isinstance(frames, list) else [frames])
+        if not s.poll(int(timeout * 1000)):
+            raise AssertionError(f"no reply{who} within {timeout} s to {frames!r:.200}")
+        return s.recv_multipart()
+    finally:
+        s.close()

@@ -19,7 +19,8 @@ import pytest
 import zmq
 
 from daemon_harness import (SANITIZER_MARKS, VIBCTL, VIBD, WAIT_S, Daemon, check_clean_exit,
-                            config_text, free_ports, tone, wait_for)
+                            config_text, free_ports, request_frames, start_until_bound, tone,
+                            wait_for)
 
 FS = 4096.0
 N = 256
@@ -35,7 +36,8 @@ class Proxy:
         self.conf = tmp_path / "proxy.conf"
         self.log = tmp_path / "proxy.log"
         self.proc = None
-        for _attempt in range(5):
+
+        def start():
             q, p = free_ports(2)
             self.query_ep, self.publish_ep = f"tcp://127.0.0.1:{q}", f"tcp://127.0.0.1:{p}"
             text = (f"[proxy]\nquery = {self.query_ep}\npublish = {self.publish_ep}\n"
@@ -51,19 +53,10 @@ class Proxy:
             self.proc = subprocess.Popen([VIBD, "--proxy", "-c", str(self.conf)],
                                          cwd=tmp_path, stdout=subprocess.DEVNULL,
                                          stderr=open(self.log, "w"))
-            # Up when list reaches every instance.
-            try:
-                wait_for(lambda: self.proc.poll() is not None or self.all_answer(),
-                         "the proxy to reach the three instances")
-            except AssertionError:
-                self.proc.kill()
-                raise
-            if self.proc.poll() is None:
-                return
-            if "cannot bind" not in self.stderr():
-                raise AssertionError(f"proxy exited with {self.proc.returncode}:\n"
-                                     f"{self.stderr()}")
-        raise AssertionError("the proxy could not bind ephemeral ports 5 times")
+            return self.proc
+        # Up when list reaches every instance.
+        start_until_bound(start, self.all_answer, self.stderr, "the proxy",
+                          "the proxy to reach the three instances")
 
     def stderr(self):
         return self.log.read_text(errors="replace")
@@ -76,17 +69,8 @@ class Proxy:
         return rep.get("ok") and rep["unreachable"] == []
 
     def request(self, frames, dealer=False, timeout=WAIT_S):
-        s = self.ctx.socket(zmq.DEALER if dealer else zmq.REQ)
-        s.setsockopt(zmq.LINGER, 0)
-        s.connect(self.query_ep)
-        try:
-            s.send_multipart(frames if isinstance(frames, list) else [frames])
-            if not s.poll(int(timeout * 1000)):
-                raise AssertionError(f"no reply from the proxy within {timeout} s to "
-                                     f"{frames!r:.200}")
-            return s.recv_multipart()
-        finally:
-            s.close()
+        return request_frames(self.ctx, self.query_ep, frames, dealer, timeout,
+                              " from the proxy")
 
     def query(self, req, **kw):
         frames = self.request(json.dumps(req).encode(), **kw)

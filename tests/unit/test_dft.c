@@ -1,6 +1,7 @@
 /* The own least-squares DFT against FFTW's r2c (FFTW_ESTIMATE) and against
- * closed forms, on both code paths (the AVX2 one where the CPU has it, and
- * the portable one forced by VIB_DFT_PORTABLE).
+ * closed forms, on every code path the CPU can run: the default one (AVX-512
+ * where the CPU has it), AVX2 (VIB_DFT_NO_AVX512) and the portable one forced
+ * by VIB_DFT_PORTABLE.
  *
  * VIB_TEST_QUICK=1 (for the slow sanitizer build) skips 2^18..2^20. */
 #include <setjmp.h>
@@ -20,7 +21,8 @@
 
 #define TOL 1e-12
 
-static const unsigned paths[] = {0, VIB_DFT_PORTABLE};
+static const unsigned paths[] = {0, VIB_DFT_NO_AVX512, VIB_DFT_PORTABLE};
+static const char *const path_names[] = {"default", "no-avx512", "portable"};
 #define NPATHS (sizeof paths / sizeof paths[0])
 
 static int quick(void)
@@ -127,7 +129,7 @@ static double check_size(size_t n, int inputs)
             double e = compare_with_fftw(t, plan);
             if (!(e < TOL))
                 fail_msg("N = %zu (%s, %s): relative error %.3g", n, vib_dft_algorithm(plan),
-                         paths[pi] ? "portable" : "default", e);
+                         path_names[pi], e);
             worst = fmax(worst, e);
         }
         vib_dft_destroy(plan);
@@ -184,6 +186,50 @@ static void test_listed_sizes(void **state)
         w_awk = fmax(w_awk, check_size(awkward[i], 2));
     print_message("largest relative error, listed smooth sizes %.2g, Bluestein sizes %.2g\n",
                   w_smooth, w_awk);
+}
+
+/* Error growth with N: for N = 2^4 .. 2^20 the max and rms error of r2c
+ * against FFTW, relative to max |X_k| and rms |X_k|, must stay below
+ * C eps log2 N (a twiddle recurrence or a lossy untangling grows like
+ * sqrt(N) or N and fails this long before 2^20).  Prints the table. */
+static void test_error_growth_log_n(void **state)
+{
+    (void)state;
+    const double eps = 0x1.0p-52;
+    int top = quick() ? 17 : 20;
+    print_message("%8s %10s %10s %10s %10s  (relative to eps log2 N)\n", "N", "max rel",
+                  "rms rel", "max/eps.lg", "rms/eps.lg");
+    for (int e = 4; e <= top; e++) {
+        size_t n = (size_t)1 << e, h = n / 2;
+        bench *t = bench_new(n);
+        fill_random(t, 1000 + (uint64_t)e);
+        memcpy(t->fx, t->x, n * sizeof(double));
+        fftw_execute(t->fplan);
+        double wmax = 0, wrms = 0;
+        for (size_t pi = 0; pi < NPATHS; pi++) {
+            vib_dft *plan = vib_dft_create_ex(n, paths[pi], NULL);
+            assert_non_null(plan);
+            vib_dft_r2c(plan, t->x, t->re, t->im);
+            double dmax = 0, rmax = 0, d2 = 0, r2 = 0;
+            for (size_t k = 0; k <= h; k++) {
+                double dr = t->re[k] - t->fX[k][0], di = t->im[k] - t->fX[k][1];
+                double d = hypot(dr, di), r = hypot(t->fX[k][0], t->fX[k][1]);
+                dmax = fmax(dmax, d);
+                rmax = fmax(rmax, r);
+                d2 += d * d;
+                r2 += r * r;
+            }
+            wmax = fmax(wmax, dmax / rmax);
+            wrms = fmax(wrms, sqrt(d2 / r2));
+            vib_dft_destroy(plan);
+        }
+        double lg = (double)e;
+        print_message("%8zu %10.3g %10.3g %10.3f %10.3f\n", n, wmax, wrms, wmax / (eps * lg),
+                      wrms / (eps * lg));
+        if (!(wmax < 1.0 * eps * lg) || !(wrms < 0.5 * eps * lg))
+            fail_msg("N = %zu: error max %.3g rms %.3g grows faster than log2 N", n, wmax, wrms);
+        bench_free(t);
+    }
 }
 
 /* Closed forms: each must hold to TOL relative to the largest coefficient. */
@@ -384,6 +430,7 @@ int main(void)
         cmocka_unit_test(test_every_size_2_to_1100),
         cmocka_unit_test(test_powers_of_two),
         cmocka_unit_test(test_listed_sizes),
+        cmocka_unit_test(test_error_growth_log_n),
         cmocka_unit_test(test_closed_forms),
         cmocka_unit_test(test_plan_reuse_and_zero_sines),
         cmocka_unit_test(test_bad_sizes),
