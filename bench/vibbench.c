@@ -13,7 +13,7 @@ typedef struct {
 } bench_cmd;
 
 static const bench_cmd cmds[] = {
-    {"dft", bench_dft, "own least-squares DFT vs FFTW r2c [N...]"},
+    {"dft", bench_dft, "own least-squares DFT vs FFTW r2c [--no-avx512|--portable] [N...] | --accuracy"},
     {"pipeline", bench_pipeline, "analysis pipeline in-process [--threads K] [--sweep]"},
     {"daemon", bench_daemon, "vibd end to end on loopback [--seconds S] [--realtime S] ..."},
     {"vs-scipy", bench_scipy, "vibctl analyze vs scipy.signal.welch on a WAV [--seconds S]"},

@@ -717,7 +717,7 @@ static void complex_exec(vib_dft *p, const double *inr, const double *ini, doubl
  *   X_k = E_k + W^k O_k,  X_{h-k} = conj(E_k - W^k O_k),
  *   E_k = (Z_k + conj Z_{h-k}) / 2,  O_k = (Z_k - conj Z_{h-k}) / 2i. */
 INLINE void untangle_body(const vib_dft *p, const double *zr, const double *zi, double *re,
-                          double *im, double sc, double sgn)
+                          double *im, double sc, double sgn, int wide)
 {
     size_t h = p->nc;
     double z0r = zr[0], z0i = zi[0];
@@ -727,8 +727,32 @@ INLINE void untangle_body(const vib_dft *p, const double *zr, const double *zi, 
     im[h] = 0;
     double hs = 0.5 * sc, hsi = 0.5 * sc * sgn;
     size_t k = 1, j = h - 1;
-    /* four k upwards and four j = h - k downwards at a time, while the two
-     * blocks stay disjoint */
+    /* eight (AVX-512), then four k upwards and as many j = h - k downwards
+     * at a time, while the two blocks stay disjoint */
+    typedef long long vi8 __attribute__((vector_size(64)));
+    for (; wide && k + 2 * VL8 <= j + 1; k += VL8, j -= VL8) {
+        const vi8 rev = {7, 6, 5, 4, 3, 2, 1, 0};
+        vd8 zkr, zki, zjr, zji, wr, wi;
+        memcpy(&zkr, zr + k, sizeof(vd8));
+        memcpy(&zki, zi + k, sizeof(vd8));
+        memcpy(&zjr, zr + j - (VL8 - 1), sizeof(vd8));
+        memcpy(&zji, zi + j - (VL8 - 1), sizeof(vd8));
+        memcpy(&wr, p->ur + k, sizeof(vd8));
+        memcpy(&wi, p->ui + k, sizeof(vd8));
+        zjr = __builtin_shuffle(zjr, rev);
+        zji = __builtin_shuffle(zji, rev);
+        vd8 er = zkr + zjr, ei = zki - zji;
+        vd8 or_ = zki + zji, oi = zjr - zkr;
+        vd8 tr = wr * or_ - wi * oi, ti = wr * oi + wi * or_;
+        vd8 xkr = (er + tr) * hs, xki = (ei + ti) * hsi;
+        vd8 xjr = (er - tr) * hs, xji = (ti - ei) * hsi;
+        xjr = __builtin_shuffle(xjr, rev);
+        xji = __builtin_shuffle(xji, rev);
+        memcpy(re + k, &xkr, sizeof(vd8));
+        memcpy(im + k, &xki, sizeof(vd8));
+        memcpy(re + j - (VL8 - 1), &xjr, sizeof(vd8));
+        memcpy(im + j - (VL8 - 1), &xji, sizeof(vd8));
+    }
     for (; k + 2 * VL <= j + 1; k += VL, j -= VL) {
         const vi rev = {3, 2, 1, 0};
         vd zkr, zki, zjr, zji, wr, wi;
@@ -769,19 +793,19 @@ INLINE void untangle_body(const vib_dft *p, const double *zr, const double *zi, 
 TARGET_AVX512 static void untangle_avx512(const vib_dft *p, const double *zr, const double *zi,
                                           double *re, double *im, double sc, double sgn)
 {
-    untangle_body(p, zr, zi, re, im, sc, sgn);
+    untangle_body(p, zr, zi, re, im, sc, sgn, 1);
 }
 
 TARGET_AVX2 static void untangle_avx2(const vib_dft *p, const double *zr, const double *zi,
                                       double *re, double *im, double sc, double sgn)
 {
-    untangle_body(p, zr, zi, re, im, sc, sgn);
+    untangle_body(p, zr, zi, re, im, sc, sgn, 0);
 }
 
 static void untangle_portable(const vib_dft *p, const double *zr, const double *zi, double *re,
                               double *im, double sc, double sgn)
 {
-    untangle_body(p, zr, zi, re, im, sc, sgn);
+    untangle_body(p, zr, zi, re, im, sc, sgn, 0);
 }
 
 static void r2c_scaled(vib_dft *p, const double *x, double *re, double *im, double sc, double sgn)

@@ -45,6 +45,15 @@ CFG = {
                 "decay_max_s = 60\ndamping_modes = 8\ndamping_floor_db = 10\ndamping_min_r2 = 0.5\n",
     "broken": "[daemon]\nquery = \n[channel]\n[source a b]\nkey without value\n = 3\n"
               "[analysis]\nn = 0x10\nn = 12\nwindow = nosuch\n\x00\xff\n",
+    "security": "[daemon]\nquery = tcp://0.0.0.0:5555\ncurve_secret_key_file = keys/server.key_secret\n"
+                "curve_clients_dir = keys/clients\nuser = vibd\nrecordings = /var/lib/vibd\n"
+                "[source f]\ntype = file\npath = r.flac\nrecord = true\nrecord_format = wav\n"
+                "record_dir = rec\nrecord_rotate_s = 3600\nrecord_flush_s = 0.5\nrecord_full_scale = 8\n"
+                "[channel a]\nsource = f\nindex = 0\nrecord = true\nrecord_format = flac\n",
+    "half_curve": "[daemon]\ncurve_clients_dir = k\nuser = -root\n[source z]\ntype = zmq\n"
+                  "endpoint = ipc:///tmp/x\nrecord = true\nrecord_flush_s = 99\nrecord_rotate_s = 1\n"
+                  "[channel q]\nsource = z\nrecord = yes\nrecord_dir =\nhistory = 1024\nn = 16777216\n"
+                  "expect_hz = 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17\n",
     "crlf": "; comment\r\n# comment\r\n[daemon]\r\nlog_level = warning ; trailing\r\n",
 }
 for k, v in CFG.items():

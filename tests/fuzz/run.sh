@@ -15,10 +15,12 @@
 #       (replay_main.c) into BUILD/fuzz/, against BUILD's libraries, and run
 #       every corpus and regression file through it once.
 # Each prints one line per target; exit status 0 only if every target passed.
-# Targets: config candump can_decode ingest query (default: all).
+# Targets: one per tests/fuzz/fuzz_<target>.c (config candump can_decode
+# ingest query zcert ...); default all.
 set -u
 cd "$(dirname "$0")/../.." || exit 1
-TARGETS_ALL="config candump can_decode ingest query"
+# Every tests/fuzz/fuzz_<target>.c is a target.
+TARGETS_ALL=$(for f in tests/fuzz/fuzz_*.c; do basename "$f" .c | sed 's/^fuzz_//'; done | tr '\n' ' ')
 FUZZ_BUILD=${FUZZ_BUILD:-build-fuzz}
 PKGS="fftw3 sndfile libzmq jansson inih cairo fontconfig"
 

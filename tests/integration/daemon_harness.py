@@ -317,3 +317,13 @@ def request_frames(ctx, endpoint, frames, dealer=False, timeout=WAIT_S, who=""):
         return s.recv_multipart()
     finally:
         s.close()
+
+
+def no_quarantine_env():
+    """ASAN_OPTIONS for a daemon whose RSS is measured: under ASan freed
+    memory sits in a quarantine (256 MiB by default) and RSS grows until it is
+    full, which says nothing about leaks; 0 turns it off (no effect without
+    ASan)."""
+    opts = os.environ.get("ASAN_OPTIONS", "")
+    return {"ASAN_OPTIONS": ":".join(o for o in (opts, "quarantine_size_mb=0") if o)}
+

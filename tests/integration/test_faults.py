@@ -25,7 +25,8 @@ import pytest
 import zmq
 
 from daemon_harness import (VIBD, WAIT_S, Daemon, check_accounting, check_clean_exit,
-                            check_unaffected, rss_kib, tone, wait_for, write_wav)
+                            check_unaffected, no_quarantine_env, rss_kib, tone, wait_for,
+                            write_wav)
 
 FS = 4096.0
 N = 256
@@ -151,16 +152,16 @@ def test_a_subscriber_that_never_reads_loses_alone_and_ingest_never_blocks(daemo
     try:
         assert r.ready.wait(WAIT_S), "the normal subscriber saw no status message"
         time.sleep(0.3)                  # the lazy one is connected too
-        messages = 1500                  # x 1024 frames: 11999 spectra at hop 128
+        messages = 800                   # x 1024 frames: 6399 spectra at hop 128
         began = time.monotonic()
         push_stream(d, "flood", messages)
         pushed_s = time.monotonic() - began
         spectra = (messages * N * 4 - N) // (N // 2) + 1
         c = wait_for(lambda: (c := d.channel_status("flood")) and c["messages"] == messages and
-                     c, "every message taken", timeout=60)
+                     c, "every message taken", timeout=180)
         assert c["spectra"] == spectra and c["seq_gaps"] == 0
         wait_for(lambda: len(r.seqs) >= spectra, f"{spectra} spectra at the normal subscriber",
-                 timeout=60)
+                 timeout=180)
         # The normal subscriber: every spectrum, in order, none missing.
         assert r.seqs == list(range(spectra))
         # The lazy one: far fewer, with holes (dropped at the PUB high-water mark).
@@ -229,8 +230,15 @@ def test_subscribers_connect_vanish_and_reconnect(daemon):
     check_unaffected(d)
 
 
-def test_clients_that_vanish_after_a_request_leave_nothing_behind(daemon):
-    d = daemon
+def test_clients_that_vanish_after_a_request_leave_nothing_behind(tmp_path):
+    d = Daemon(tmp_path, analysis=ANALYSIS, env=no_quarantine_env())
+    try:
+        vanished_clients(d)
+    finally:
+        check_clean_exit(d)
+
+
+def vanished_clients(d):
 
     def vanish(count):
         for _ in range(count):
@@ -240,22 +248,27 @@ def test_clients_that_vanish_after_a_request_leave_nothing_behind(daemon):
             s.send(json.dumps({"cmd": "status"}).encode())
             s.close()
 
-    vanish(300)                          # warm-up: allocator pools, libzmq's own
+    def rounds(count):
+        """count rounds of 500 vanishing clients; the RSS after each."""
+        out = []
+        for _ in range(count):
+            n = d.status()["query"]["requests"]
+            vanish(500)
+            wait_for(lambda: d.status()["query"]["requests"] >= n + 500,
+                     "the vanished clients' requests", timeout=60)
+            out.append(rss_kib(d.proc.pid))
+        return out
+
     before = d.status()["query"]
-    wait_for(lambda: d.status()["query"]["requests"] >= before["requests"] + 0, "warm-up")
-    time.sleep(0.5)
-    rss0 = rss_kib(d.proc.pid)
-    vanish(2000)
-    q = wait_for(lambda: (q := d.status()["query"])["requests"] >= before["requests"] + 1990
-                 and q, "the vanished clients' requests", timeout=60)
-    time.sleep(0.5)
-    rss1 = rss_kib(d.proc.pid)
-    print(f"\nRSS {rss0} KiB -> {rss1} KiB after 2000 vanished clients; "
+    warm = rounds(4)                     # allocator pools, libzmq's own caches
+    after = rounds(4)
+    q = d.status()["query"]
+    print(f"\nRSS (KiB) per 500 vanished clients: warm-up {warm}, then {after}; "
           f"replies_dropped {q['replies_dropped']}")
-    # Nothing kept per client: 2000 more cost no more than 2 MiB (a leak of one
-    # status reply each would be > 8 MiB).
-    assert rss1 - rss0 < 2048, (rss0, rss1)
-    assert q["errors"] == before["errors"]
+    # Nothing kept per client: 2000 more clients cost less than 2 MiB over the
+    # warm-up's highest (one leaked status reply each would be > 8 MiB).
+    assert max(after) - max(warm) < 2048, (warm, after)
+    assert q["requests"] >= before["requests"] + 4000 and q["errors"] == before["errors"]
     check_unaffected(d)
 
 

@@ -242,8 +242,12 @@ def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print)
         f.write(f"[daemon]\nquery = {ep['query']}\npublish = {ep['publish']}\n"
                 f"ingest = {ep['ingest']}\nlog_level = warning\n[analysis]\n{ANALYSIS}")
     logpath = os.path.join(tmp, "vibd.log")
+    # Under ASan freed memory sits in a quarantine (256 MiB) that fills for
+    # minutes: off, so that RSS says what the daemon keeps (no effect without).
+    asan = ":".join(o for o in (os.environ.get("ASAN_OPTIONS", ""), "quarantine_size_mb=0") if o)
     daemon = subprocess.Popen([vibd, "-c", conf], cwd=tmp, stdout=subprocess.DEVNULL,
-                              stderr=open(logpath, "w"))
+                              stderr=open(logpath, "w"),
+                              env={**os.environ, "ASAN_OPTIONS": asan})
     ctx = zmq.Context()
     problems, summary, kids = [], {"seconds": seconds, "channels": channels, "fs": FS}, []
 
