@@ -143,19 +143,30 @@ fuzz_run() {  # seconds targets...
     [ "$fails" -eq 0 ]
 }
 
+# The hand-made seeds (seed_*, tests/fuzz/make_seeds.py) are all kept; of the
+# rest, libFuzzer keeps the fewest inputs that reach every edge the whole set
+# reaches (-use_counters=0: edges, not hit counts, so the corpus stays small).
 fuzz_merge() {
     for t in $(targets "$@"); do
         new="$FUZZ_BUILD/merged/$t"
-        rm -rf "$new"
-        mkdir -p "$new" "tests/fuzz/corpus/$t" "$FUZZ_BUILD/corpus/$t"
-        "$FUZZ_BUILD/fuzz_$t" -merge=1 -max_len="$(max_len "$t")" -timeout=10 "$new" \
-            "tests/fuzz/corpus/$t" "$FUZZ_BUILD/corpus/$t" >"$FUZZ_BUILD/merge_$t.log" 2>&1 || {
+        old="$FUZZ_BUILD/merge_old/$t"
+        rm -rf "$new" "$old"
+        mkdir -p "$new" "$old" "tests/fuzz/corpus/$t" "$FUZZ_BUILD/corpus/$t"
+        for f in "tests/fuzz/corpus/$t"/*; do
+            [ -f "$f" ] || continue
+            case "$(basename "$f")" in
+            seed_*) cp "$f" "$new"/ ;;
+            *) cp "$f" "$old"/ ;;
+            esac
+        done
+        "$FUZZ_BUILD/fuzz_$t" -merge=1 -use_counters=0 -max_len="$(max_len "$t")" -timeout=10 \
+            "$new" "$old" "$FUZZ_BUILD/corpus/$t" >"$FUZZ_BUILD/merge_$t.log" 2>&1 || {
             echo "fuzz_$t: merge FAILED: see $FUZZ_BUILD/merge_$t.log" >&2
             return 1
         }
         rm -f "tests/fuzz/corpus/$t"/*
         cp "$new"/* "tests/fuzz/corpus/$t"/
-        echo "fuzz_$t: corpus $(ls "tests/fuzz/corpus/$t" | wc -l) files, $(du -sk "tests/fuzz/corpus/$t" | cut -f1) KiB"
+        echo "fuzz_$t: corpus $(ls "tests/fuzz/corpus/$t" | wc -l) files, $(cat "tests/fuzz/corpus/$t"/* | wc -c) bytes"
     done
 }
 

@@ -241,9 +241,11 @@ def test_clients_that_vanish_after_a_request_leave_nothing_behind(tmp_path):
 def vanished_clients(d):
 
     def vanish(count):
+        # LINGER: close() returns at once, libzmq hands the request over and
+        # the peer is gone before the reply comes back.
         for _ in range(count):
             s = d.ctx.socket(zmq.DEALER)
-            s.setsockopt(zmq.LINGER, 0)
+            s.setsockopt(zmq.LINGER, 2000)
             s.connect(d.endpoint("query"))
             s.send(json.dumps({"cmd": "status"}).encode())
             s.close()
@@ -255,7 +257,7 @@ def vanished_clients(d):
             n = d.status()["query"]["requests"]
             vanish(500)
             wait_for(lambda: d.status()["query"]["requests"] >= n + 500,
-                     "the vanished clients' requests", timeout=60)
+                     "the vanished clients' requests", timeout=60, step=0.2)
             out.append(rss_kib(d.proc.pid))
         return out
 
