@@ -75,6 +75,23 @@ static SNDFILE *open_quietly(const char *path, SF_INFO *info, bool quiet)
     return sf;
 }
 
+/* A file whose header does not state its length (a FLAC stream cut short,
+ * e.g. a recording when its writer was killed: libsndfile says SF_COUNT_MAX
+ * frames) is read through once to count what it holds, then opened afresh.
+ * Returns the count, or -1 on a read error. */
+static sf_count_t count_frames(SNDFILE *sf, int channels)
+{
+    enum { CHUNK = 4096 };
+    double *buf = malloc((size_t)CHUNK * (size_t)channels * sizeof *buf);
+    if (!buf)
+        return -1;
+    sf_count_t total = 0, got;
+    while ((got = sf_readf_double(sf, buf, CHUNK)) > 0)
+        total += got;
+    free(buf);
+    return got < 0 || sf_error(sf) != SF_ERR_NO_ERROR ? -1 : total;
+}
+
 vib_sound *vib_sound_open(const char *path, bool counts, bool quiet, vib_error *err)
 {
     struct stat st;
@@ -100,6 +117,17 @@ vib_sound *vib_sound_open(const char *path, bool counts, bool quiet, vib_error *
             why = "unrecognised or damaged data";
         vib_fail(err, VIB_EDATA, "%s: not a sound file libsndfile can read (%s)", path, why);
         return NULL;
+    }
+    if (sfi.frames == SF_COUNT_MAX && sfi.channels > 0) {
+        sf_count_t held = count_frames(sf, sfi.channels);
+        sf_close(sf);
+        sf = held >= 0 ? open_quietly(path, &sfi, quiet) : NULL;
+        if (!sf) {
+            vib_fail(err, VIB_EDATA, "%s: its length is not in its header, and reading it "
+                     "through failed", path);
+            return NULL;
+        }
+        sfi.frames = held;
     }
     vib_sound *snd = calloc(1, sizeof *snd);
     if (!snd) {
