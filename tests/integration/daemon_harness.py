@@ -327,3 +327,13 @@ def no_quarantine_env():
     opts = os.environ.get("ASAN_OPTIONS", "")
     return {"ASAN_OPTIONS": ":".join(o for o in (opts, "quarantine_size_mb=0") if o)}
 
+
+
+def is_asan(pid):
+    """Whether the process runs with AddressSanitizer (its RSS swings by many
+    MiB with its allocator; leaks are LeakSanitizer's to find at exit)."""
+    try:
+        with open(f"/proc/{pid}/maps") as f:
+            return "libasan" in f.read()
+    except OSError:
+        return False

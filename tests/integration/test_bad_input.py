@@ -23,17 +23,14 @@ docs/reliability.md with their tests:
             unknown standard id)
 """
 import json
-import os
 import struct
 import subprocess
-import time
 
 import numpy as np
 import pytest
 import zmq
 
-from daemon_harness import (VIBD, Daemon, check_accounting, check_clean_exit, check_unaffected,
-                            wait_for, write_wav)
+from daemon_harness import VIBD, Daemon, check_clean_exit, check_unaffected, wait_for, write_wav
 
 ANALYSIS = "n = 1024\noverlap = 0.5\nscaling = amplitude\nhistory = 4\n"
 _alive = iter(range(1, 100000))

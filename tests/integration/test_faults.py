@@ -25,7 +25,7 @@ import pytest
 import zmq
 
 from daemon_harness import (VIBD, WAIT_S, Daemon, check_accounting, check_clean_exit,
-                            check_unaffected, no_quarantine_env, rss_kib, tone, wait_for,
+                            check_unaffected, is_asan, no_quarantine_env, rss_kib, tone, wait_for,
                             write_wav)
 
 FS = 4096.0
@@ -247,7 +247,7 @@ def vanished_clients(d):
             s = d.ctx.socket(zmq.DEALER)
             s.setsockopt(zmq.LINGER, 2000)
             s.connect(d.endpoint("query"))
-            s.send(json.dumps({"cmd": "status"}).encode())
+            s.send(json.dumps({"cmd": "history", "channel": "hist", "count": 4}).encode())
             s.close()
 
     def rounds(count):
@@ -258,19 +258,27 @@ def vanished_clients(d):
             vanish(500)
             wait_for(lambda: d.status()["query"]["requests"] >= n + 500,
                      "the vanished clients' requests", timeout=60, step=0.2)
+            time.sleep(0.3)              # the vanished peers' pipes torn down
             out.append(rss_kib(d.proc.pid))
         return out
 
+    # Replies of about 8 KiB each: 4 spectra of 129 lines with their headers.
+    d.push({"channel": "hist", "fs": FS, "format": "f32le"},
+           tone(FS, [512.0], [0.5], 8 * N).astype("<f4").tobytes())
+    wait_for(lambda: (c := d.channel_status("hist")) and c["spectra"] >= 4, "4 spectra")
     before = d.status()["query"]
-    warm = rounds(4)                     # allocator pools, libzmq's own caches
-    after = rounds(4)
+    warm = rounds(8)       # allocator pools, libzmq's caches: flat after about 2500
+    after = rounds(6)
     q = d.status()["query"]
     print(f"\nRSS (KiB) per 500 vanished clients: warm-up {warm}, then {after}; "
           f"replies_dropped {q['replies_dropped']}")
-    # Nothing kept per client: 2000 more clients cost less than 2 MiB over the
-    # warm-up's highest (one leaked status reply each would be > 8 MiB).
-    assert max(after) - max(warm) < 2048, (warm, after)
-    assert q["requests"] >= before["requests"] + 4000 and q["errors"] == before["errors"]
+    # Nothing kept per client: 3000 more clients cost less than 4 MiB over the
+    # warm-up's highest (one leaked reply each would be about 24 MiB).
+    # Under ASan its allocator swings by 10 MiB and more: LeakSanitizer (at
+    # exit, check_clean_exit) is the leak check there.
+    slack = 16384 if is_asan(d.proc.pid) else 0
+    assert max(after) - max(warm) < 4096 + slack, (warm, after)
+    assert q["requests"] >= before["requests"] + 7000 and q["errors"] == before["errors"]
     check_unaffected(d)
 
 
@@ -403,7 +411,7 @@ def test_file_changed_during_replay(tmp_path, fault):
                 assert s["frames_played"] == int(fs * seconds)
             c = d.channel_status(ch)
             assert c["samples_in"] == s["frames_played"]
-            h, v = json.loads(d.query({"cmd": "history", "channel": ch, "count": 1})[1][0]), None
+            h = json.loads(d.query({"cmd": "history", "channel": ch, "count": 1})[1][0])
             assert abs(h["peaks"][0]["freq_hz"] - 512.0) <= h["df"] / 2
         check_accounting(d)
         check_unaffected(d)

@@ -198,6 +198,14 @@ def rss_kib(pid):
     return None
 
 
+def asan_build(pid):
+    try:
+        with open(f"/proc/{pid}/maps") as f:
+            return "libasan" in f.read()
+    except OSError:
+        return False
+
+
 def accounting_problems(st):
     bad = []
     for c in st["channels"]:
@@ -389,7 +397,11 @@ def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print)
                                   "end": warm[-1][1], "max": max(r for _, r in warm)}
             summary["rss_growth_kib_per_min"] = growth / minutes if minutes else 0.0
             summary["rss_trace"] = rss[::max(1, len(rss) // 12)]
-            if per_min >= 1024:
+            # Under ASan its allocator swings by many MiB (and leaks are
+            # LeakSanitizer's, at exit): 16 MiB of slack there.
+            slack = 16384 if asan_build(daemon.pid) else 0
+            summary["rss_slack_kib"] = slack
+            if per_min >= 1024 + slack:
                 problems.append(f"RSS grew {growth} KiB in {minutes:.2f} min after warm-up")
         else:
             problems.append("too few RSS samples")
