@@ -109,8 +109,12 @@ vibd_zap *vibd_zap_create(void *zctx, const char *dir, vib_error *err)
         return NULL;
     }
     int linger = 0;
+    /* ZAP requests are a few short frames; inproc ignores the limit, but every
+     * receiving socket states one. */
+    int64_t maxmsg = 4096;
     z->sock = zmq_socket(zctx, ZMQ_REP);
     if (!z->sock || zmq_setsockopt(z->sock, ZMQ_LINGER, &linger, sizeof linger) ||
+        zmq_setsockopt(z->sock, ZMQ_MAXMSGSIZE, &maxmsg, sizeof maxmsg) ||
         zmq_bind(z->sock, VIBD_ZAP_ENDPOINT)) {
         vib_fail(err, VIB_EINVAL, "curve: cannot bind the ZAP handler %s: %s",
                  VIBD_ZAP_ENDPOINT, zmq_strerror(errno));
