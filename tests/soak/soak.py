@@ -23,7 +23,6 @@ tests/integration/test_soak_short.py calls with 10 s."""
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -178,16 +177,11 @@ def role_querier(endpoint, count, qps):
 
 # -------------------------------------------------------------------- run ---
 def free_ports(n):
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket()
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
+    """n distinct free loopback ports: the integration harness's helper."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                                    "integration"))
+    from daemon_harness import free_ports as harness_free_ports
+    return harness_free_ports(n)
 
 
 def rss_kib(pid):

@@ -13,8 +13,8 @@ import gzip
 import json
 import os
 import re
-import socket
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -408,16 +408,11 @@ def s6_loss(run):
 
 
 def free_ports(n):
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket()
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
+    """n distinct free loopback ports: the integration harness's helper."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                                    "integration"))
+    from daemon_harness import free_ports as harness_free_ports
+    return harness_free_ports(n)
 
 
 def vibctl(build, port, *args):
