@@ -2,8 +2,11 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "diag_json_out.h"
+#include "json_out.h"
 #include "msg_json.h"
 
 _Static_assert(sizeof(float) == 4, "IEEE-754 binary32 float needed");
@@ -58,115 +61,244 @@ int vib_spectrum_header_from_result(vib_spectrum_header *h, const vib_analyzer *
     return VIB_OK;
 }
 
-/* Sets key, remembering any failure (NULL value = out of memory) in *ok. */
-static void put(json_t *obj, const char *key, json_t *value, bool *ok)
+/* ---- encoding ----
+ * Written straight into the caller's buffer (json_out.h): the same bytes
+ * jansson dumped from the tree this encoder used to build (keys in that
+ * order, doubles at 17 digits, VIB_JSON_DUMP_FLAGS), with no allocation when
+ * there is no extra diagnostics object.  The members of one are dumped by
+ * jansson into the same buffer. */
+
+/* A jansson value at the writer's position; false if jansson cannot dump it. */
+static bool put_json(vib_json_out *w, const json_t *v)
 {
-    if (!obj || !value || json_object_set_new(obj, key, value))
-        *ok = false;
+    const size_t flags = VIB_JSON_DUMP_FLAGS | JSON_ENCODE_ANY;
+    size_t n = json_dumpb(v, NULL, 0, flags);
+    if (n == 0)
+        return false;
+    char *at = vib_json_out_raw(w, n);
+    if (at)
+        json_dumpb(v, at, n, flags);
+    return true;
 }
 
-static int build(const vib_spectrum_header *h, const json_t *diagnostics, json_t **out,
-                 vib_error *err)
+/* vib_avg_format's text of the average spec (without snprintf). */
+static void put_avg_spec(vib_json_out *w, const vib_avg_spec *a)
 {
-    *out = NULL;
+    const char *name = vib_avg_mode_name(a->mode);
+    if (a->mode == VIB_AVG_NONE || (a->mode == VIB_AVG_LINEAR && a->k == 0)) {
+        vib_json_out_string(w, name);
+        return;
+    }
+    char spec[32];
+    size_t n = strlen(name);
+    memcpy(spec, name, n);
+    spec[n++] = ':';
+    n += vib_json_format_uint(a->k, spec + n);
+    vib_json_out_stringn(w, spec, n);
+}
+
+#define KEY(w, k) VIB_JSON_OUT_KEY(w, k)
+
+/* vib_window_format's text (as the tree held it: cut to cap - 1), without
+ * its snprintf for the windows that take no parameter. */
+static size_t window_text(const vib_window_spec *spec, char *buf, size_t cap)
+{
+    if ((unsigned)spec->kind < VIB_WINDOW_COUNT && spec->kind != VIB_WINDOW_EXPONENTIAL &&
+        spec->kind != VIB_WINDOW_FORCE) {
+        const char *name = vib_window_kind_name(spec->kind);
+        size_t n = strlen(name);
+        if (n + sizeof ",symmetric" <= cap) {
+            memcpy(buf, name, n);
+            if (spec->symmetric) {
+                memcpy(buf + n, ",symmetric", sizeof ",symmetric" - 1);
+                n += sizeof ",symmetric" - 1;
+            }
+            return n;
+        }
+    }
+    int len = vib_window_format(spec, buf, cap);
+    return len < 0 ? 0 : (size_t)len < cap ? (size_t)len : cap - 1;
+}
+
+/* A name vib_channel_name_check accepts, checked without its quoting of the
+ * name for a message; anything else is left to vib_channel_name_check. */
+static bool channel_plain(const char *s, size_t len)
+{
+    if (len == 0 || len > VIB_CHANNEL_NAME_MAX)
+        return false;
+    for (size_t i = 0; i < len; i++) {
+        unsigned char c = (unsigned char)s[i];
+        if (c < 0x21 || c > 0x7E || c == '/')
+            return false;
+    }
+    return true;
+}
+
+static int write_header(const vib_spectrum_header *h, const json_t *diagnostics,
+                        vib_json_out *w, vib_error *err)
+{
     if (diagnostics && !json_is_object(diagnostics))
         return vib_fail(err, VIB_EINVAL, "diagnostics: expected an object, got %s",
                         vib_json_kind(diagnostics));
-    int rc = vib_channel_name_check("channel", h->channel,
-                                    strnlen(h->channel, sizeof h->channel), err);
-    if (rc)
-        return rc;
+    size_t chlen = strnlen(h->channel, sizeof h->channel);
+    if (!channel_plain(h->channel, chlen)) {
+        int rc = vib_channel_name_check("channel", h->channel, chlen, err);
+        if (rc)
+            return rc;
+    }
     if (h->npeaks > VIB_MAX_PEAKS || h->seq > INT64_MAX)
         return vib_fail(err, VIB_ERANGE, "%zu peaks (at most %d), seq %llu", h->npeaks,
                         VIB_MAX_PEAKS, (unsigned long long)h->seq);
-    char window[64], spec[32];
-    vib_window_format(&h->window, window, sizeof window);
-    vib_avg_format(&h->average, spec, sizeof spec);
-    bool ok = true;
-    json_t *o = json_object();
-    put(o, "type", json_string("spectrum"), &ok);
-    put(o, "channel", json_string(h->channel), &ok);
-    put(o, "seq", json_integer((json_int_t)h->seq), &ok);
-    put(o, "t_start", vib_json_number(h->t_start), &ok);
-    put(o, "t_end", vib_json_number(h->t_end), &ok);
-    put(o, "fs", vib_json_number(h->fs), &ok);
-    put(o, "n", json_integer((json_int_t)h->n), &ok);
-    put(o, "lines", json_integer((json_int_t)h->lines), &ok);
-    put(o, "df", vib_json_number(h->df), &ok);
-    put(o, "window", json_string(window), &ok);
-    put(o, "enbw_hz", vib_json_number(h->enbw_hz), &ok);
-    put(o, "scaling", json_string(vib_scaling_name(h->scaling)), &ok);
-    /* json_string refuses invalid UTF-8; such a unit cannot come from a parsed message. */
-    put(o, "unit", json_string(h->unit), &ok);
-    put(o, "channel_unit", json_string(h->channel_unit), &ok);
-    put(o, "detrend", json_string(vib_detrend_name(h->detrend)), &ok);
-    put(o, "overlap", vib_json_number(h->overlap), &ok);
-    json_t *avg = json_object();
-    put(avg, "mode", json_string(vib_avg_mode_name(h->average.mode)), &ok);
-    put(avg, "spec", json_string(spec), &ok);
-    put(avg, "count", json_integer(h->avg_count), &ok);
-    put(avg, "done", json_boolean(h->avg_done), &ok);
-    put(o, "average", avg, &ok);
-    json_t *peaks = json_array();
-    for (size_t i = 0; peaks && i < h->npeaks; i++) {
-        json_t *p = json_object();
-        put(p, "freq_hz", vib_json_number(h->peaks[i].freq_hz), &ok);
-        put(p, "value", vib_json_number(h->peaks[i].value), &ok);
-        if (!p || json_array_append_new(peaks, p))
-            ok = false;
+    char window[64];
+    size_t wn = window_text(&h->window, window, sizeof window);
+    vib_json_out_object(w);
+    KEY(w, "type");
+    vib_json_out_stringn(w, "spectrum", 8);
+    KEY(w, "channel");
+    vib_json_out_stringn(w, h->channel, chlen);
+    KEY(w, "seq");
+    vib_json_out_int(w, (int64_t)h->seq);
+    KEY(w, "t_start");
+    vib_json_out_double(w, h->t_start);
+    KEY(w, "t_end");
+    vib_json_out_double(w, h->t_end);
+    KEY(w, "fs");
+    vib_json_out_double(w, h->fs);
+    /* Integers as json_integer((json_int_t)...) wrote them. */
+    KEY(w, "n");
+    vib_json_out_int(w, (int64_t)h->n);
+    KEY(w, "lines");
+    vib_json_out_int(w, (int64_t)h->lines);
+    KEY(w, "df");
+    vib_json_out_double(w, h->df);
+    KEY(w, "window");
+    vib_json_out_stringn(w, window, wn);
+    KEY(w, "enbw_hz");
+    vib_json_out_double(w, h->enbw_hz);
+    KEY(w, "scaling");
+    vib_json_out_string(w, vib_scaling_name(h->scaling));
+    KEY(w, "unit");
+    vib_json_out_stringn(w, h->unit, strnlen(h->unit, sizeof h->unit));
+    KEY(w, "channel_unit");
+    vib_json_out_stringn(w, h->channel_unit, strnlen(h->channel_unit, sizeof h->channel_unit));
+    KEY(w, "detrend");
+    vib_json_out_string(w, vib_detrend_name(h->detrend));
+    KEY(w, "overlap");
+    vib_json_out_double(w, h->overlap);
+    KEY(w, "average");
+    vib_json_out_object(w);
+    KEY(w, "mode");
+    vib_json_out_string(w, vib_avg_mode_name(h->average.mode));
+    KEY(w, "spec");
+    put_avg_spec(w, &h->average);
+    KEY(w, "count");
+    vib_json_out_uint(w, h->avg_count);
+    KEY(w, "done");
+    vib_json_out_bool(w, h->avg_done);
+    vib_json_out_object_end(w);
+    KEY(w, "peaks");
+    vib_json_out_array(w);
+    for (size_t i = 0; i < h->npeaks; i++) {
+        vib_json_out_object(w);
+        KEY(w, "freq_hz");
+        vib_json_out_double(w, h->peaks[i].freq_hz);
+        KEY(w, "value");
+        vib_json_out_double(w, h->peaks[i].value);
+        vib_json_out_object_end(w);
     }
-    put(o, "peaks", peaks, &ok);
-    json_t *diag = json_object(), *check = json_object();
-    uint64_t checked = h->dft_checked > INT64_MAX ? INT64_MAX : h->dft_checked;
-    put(check, "checked", json_integer((json_int_t)checked), &ok);
-    put(check, "max_rel_err", vib_json_number(h->dft_max_rel_err), &ok);
-    put(diag, "dft_check", check, &ok);
-    if (ok && h->has_diag) {
-        int rc = vib_diagnostics_to_json(&h->diag, diag, err);
-        if (rc) {
-            json_decref(o);
-            json_decref(diag);
-            return rc;
+    vib_json_out_array_end(w);
+    KEY(w, "diagnostics");
+    vib_json_out_object(w);
+    KEY(w, "dft_check");
+    vib_json_out_object(w);
+    KEY(w, "checked");
+    vib_json_out_uint(w, h->dft_checked > INT64_MAX ? INT64_MAX : h->dft_checked);
+    KEY(w, "max_rel_err");
+    vib_json_out_double(w, h->dft_max_rel_err);
+    vib_json_out_object_end(w);
+    /* The header's own aliasing, leakage and gaps first, each replaced in
+     * place by a member of that name in diagnostics; then the other members
+     * of diagnostics in their order (as json_object_set on the tree did). */
+    bool dumped = true;
+    if (h->has_diag) {
+        const json_t *v;
+        KEY(w, "aliasing");
+        if (diagnostics && (v = json_object_get(diagnostics, "aliasing")))
+            dumped &= put_json(w, v);
+        else
+            vib_diag_json_aliasing(w, &h->diag.aliasing);
+        KEY(w, "leakage");
+        if (diagnostics && (v = json_object_get(diagnostics, "leakage")))
+            dumped &= put_json(w, v);
+        else
+            vib_diag_json_leakage(w, &h->diag.leakage);
+        KEY(w, "gaps");
+        if (diagnostics && (v = json_object_get(diagnostics, "gaps")))
+            dumped &= put_json(w, v);
+        else
+            vib_diag_json_gaps(w, &h->diag.gaps);
+    }
+    if (diagnostics) {
+        const char *key;
+        json_t *value;
+        json_object_foreach((json_t *)diagnostics, key, value) {
+            if (strcmp(key, "dft_check") == 0 ||
+                (h->has_diag && (strcmp(key, "aliasing") == 0 || strcmp(key, "leakage") == 0 ||
+                                 strcmp(key, "gaps") == 0)))
+                continue;
+            vib_json_out_key(w, key);
+            dumped &= put_json(w, value);
         }
     }
-    const char *key;
-    json_t *value;
-    if (diagnostics)
-        json_object_foreach((json_t *)diagnostics, key, value)
-            if (strcmp(key, "dft_check") != 0)
-                put(diag, key, json_incref(value), &ok);
-    put(o, "diagnostics", diag, &ok);
-    put(o, "dtype", json_string("f32le"), &ok);
-    if (!ok) {
-        json_decref(o);
-        return vib_fail(err, VIB_ENOMEM, "spectrum header for '%s': out of memory (or a unit "
-                                         "that is not UTF-8)", h->channel);
-    }
-    *out = o;
+    vib_json_out_object_end(w);
+    KEY(w, "dtype");
+    vib_json_out_stringn(w, "f32le", 5);
+    vib_json_out_object_end(w);
+    if (!dumped || w->bad_utf8)
+        /* VIB_ENOMEM as from the jansson tree, which refused such strings. */
+        return vib_fail(err, VIB_ENOMEM, "spectrum header for '%s': %s", h->channel,
+                        dumped ? "a unit or a diagnostics reason is not valid UTF-8"
+                               : "jansson could not dump the diagnostics");
     return VIB_OK;
 }
 
 int vib_spectrum_header_encode(const vib_spectrum_header *h, const json_t *diagnostics,
                                char *buf, size_t cap, size_t *len, vib_error *err)
 {
-    json_t *o;
+    vib_json_out w;
     *len = 0;
-    int rc = build(h, diagnostics, &o, err);
+    vib_json_out_init(&w, buf, cap);
+    int rc = write_header(h, diagnostics, &w, err);
     if (rc)
         return rc;
-    rc = vib_json_dump_buf(o, buf, cap, len, err);
-    json_decref(o);
-    return rc;
+    return vib_json_out_finish(&w, len, err);
 }
 
 char *vib_spectrum_header_encode_alloc(const vib_spectrum_header *h, const json_t *diagnostics,
                                        size_t *len, vib_error *err)
 {
-    json_t *o;
-    if (build(h, diagnostics, &o, err))
+    /* Most headers fit the stack buffer: one pass, then a copy. */
+    char stack[4096];
+    size_t need;
+    int rc = vib_spectrum_header_encode(h, diagnostics, stack, sizeof stack, &need, NULL);
+    if (rc != VIB_OK && rc != VIB_ERANGE) {
+        vib_spectrum_header_encode(h, diagnostics, NULL, 0, &need, err);   /* the message */
         return NULL;
-    char *s = vib_json_dump_alloc(o, len, err);
-    json_decref(o);
+    }
+    char *s = malloc(need + 1);
+    if (!s) {
+        vib_fail(err, VIB_ENOMEM, "JSON encoding of %zu bytes failed", need);
+        return NULL;
+    }
+    if (rc == VIB_OK)
+        memcpy(s, stack, need);
+    else if (vib_spectrum_header_encode(h, diagnostics, s, need, &need, err) != VIB_OK) {
+        free(s);
+        return NULL;
+    }
+    s[need] = '\0';
+    if (len)
+        *len = need;
     return s;
 }
 

@@ -68,7 +68,12 @@ int vib_spectrum_header_from_result(vib_spectrum_header *h, const vib_analyzer *
  * "dft_check" member, which h provides; with h->has_diag, h's "aliasing",
  * "leakage" and "gaps" come first, vib_diagnostics_to_json, and a member of
  * the same name in diagnostics replaces them) as compact JSON into buf (no NUL).
- * *len = the encoded length, also on VIB_ERANGE (buf NULL or too small). */
+ * *len = the encoded length, also on VIB_ERANGE (buf NULL or too small).
+ * Written directly into buf (json_out.h; the bytes jansson would dump from
+ * the equivalent tree, doubles at 17 digits): with diagnostics NULL nothing
+ * is allocated; the members of a diagnostics object are dumped by jansson.
+ * Nothing is written past cap.  A unit or reason that is not UTF-8: VIB_ENOMEM
+ * (as when jansson refused it), *len = 0. */
 int vib_spectrum_header_encode(const vib_spectrum_header *h, const json_t *diagnostics,
                                char *buf, size_t cap, size_t *len, vib_error *err);
 

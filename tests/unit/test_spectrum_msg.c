@@ -1,7 +1,12 @@
 /* The spectrum message: a header encoded to the exact bytes written out
  * below, decoded back, filled from a real analyzer result (values worked out
  * by hand for hann, n = 8), the float32 payload's bytes, the topic, decoding
- * errors, and random bytes through the decoder. */
+ * errors, and random bytes through the decoder.  Random headers (every
+ * window, scaling, detrend and average mode, 0..64 peaks, with and without
+ * diagnostics and an extra diagnostics object, non-finite numbers, names and
+ * units needing escapes) against the jansson-tree encoder the library used
+ * to have (spectrum_header_ref.h): the same bytes, the same parsed tree;
+ * decoded back bit for bit; and every buffer size too small. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -14,6 +19,7 @@
 #include <cmocka.h>
 
 #include "spectrum_msg.h"
+#include "spectrum_header_ref.h"
 
 static const char expected[] =
     "{\"type\":\"spectrum\",\"channel\":\"accel_x\",\"seq\":3,\"t_start\":0.10000000000000001,"
@@ -415,6 +421,413 @@ static void test_random_bytes(void **state)
     assert_true(ok > 100);
 }
 
+/* ---- random headers against the reference encoder ---- */
+
+static double rand_double(void)
+{
+    uint64_t u = next();
+    double v;
+    switch (next() % 12) {
+    case 0: return NAN;
+    case 1: return next() % 2 ? INFINITY : -INFINITY;
+    case 2: return next() % 2 ? 0.0 : -0.0;
+    case 3: memcpy(&v, &u, sizeof v); return isfinite(v) ? v : 1.5;     /* any bits */
+    case 4: return (double)(int64_t)(u % 200001) - 100000;                 /* integral */
+    case 5: return (double)(u % 1000000) / 1000.0;                         /* decimals */
+    case 6: return ldexp((double)(u >> 11), (int)(next() % 200) - 150);
+    case 7: return 1e15 + 0.25 * (double)(u % 8);                          /* 17-digit ties */
+    case 8: memcpy(&v, &(uint64_t){u & 0x800FFFFFFFFFFFFFu}, sizeof v); return v; /* subnormal */
+    default: return (double)(u >> 11) * 0x1p-53 * 51200.0;
+    }
+}
+
+/* Random bytes: printable ASCII (with " and \), control characters, DEL and
+ * valid UTF-8 of 2 to 4 bytes; invalid UTF-8 only when bad.  At most max
+ * bytes, NUL-terminated (out holds max + 1). */
+static void rand_text(char *out, size_t max, bool bad)
+{
+    static const char *multi[] = {"\u00e9", "\u00b5", "\u03c9", "\u2103", "\u00b2",
+                                  "\xf0\x9f\x98\x80", "\xe2\x80\xa8", "\xef\xbf\xbf"};
+    size_t want = max ? next() % (max + 1) : 0, n = 0;
+    while (n < want) {
+        int kind = (int)(next() % 10);
+        if (kind < 5) {
+            out[n++] = (char)(0x20 + next() % 0x5F);
+        } else if (kind == 5) {
+            out[n++] = "\"\\/"[next() % 3];
+        } else if (kind == 6) {
+            out[n++] = (char)(1 + next() % 0x1F);
+        } else if (kind == 7) {
+            out[n++] = 0x7F;
+        } else {
+            const char *m = multi[next() % 8];
+            size_t l = strlen(m);
+            if (n + l > want)
+                break;
+            memcpy(out + n, m, l);
+            n += l;
+        }
+    }
+    if (bad && n > 0)
+        out[next() % n] = (char)(0x80 | next() % 0x80);   /* a stray continuation byte... */
+    if (bad && n == 0 && max > 0)
+        out[n++] = (char)0xC0;                              /* ...or an overlong lead */
+    out[n] = '\0';
+}
+
+static void rand_channel(char *out)
+{
+    size_t len = 1 + next() % VIB_CHANNEL_NAME_MAX;
+    for (size_t i = 0; i < len; i++) {
+        char c;
+        do
+            c = (char)(0x21 + next() % 0x5E);
+        while (c == '/');
+        out[i] = c;
+    }
+    out[len] = '\0';
+}
+
+static void rand_verdict(vib_diag_verdict *v, bool bad_utf8)
+{
+    v->risk = (vib_risk)(next() % 4);   /* 3: an unknown risk, written "?" */
+    v->nreasons = next() % (VIB_DIAG_MAX_REASONS + 2);
+    for (size_t i = 0; i < VIB_DIAG_MAX_REASONS; i++)
+        rand_text(v->reasons[i], VIB_DIAG_REASON_LEN - 1, bad_utf8 && i == 0);
+}
+
+/* A header the decoder accepts (positive fs, n, lines, a valid window and
+ * average), with everything else free.  bad_utf8: one string is invalid. */
+static void rand_header(vib_spectrum_header *h, bool bad_utf8)
+{
+    memset(h, 0, sizeof *h);
+    int bad_at = bad_utf8 ? (int)(next() % 3) : -1;
+    rand_channel(h->channel);
+    h->seq = next() % 8 == 0 ? (uint64_t)INT64_MAX : next() >> (1 + next() % 63);
+    h->t_start = rand_double();
+    h->t_end = rand_double();
+    h->fs = next() % 3 ? 51200.0 / (double)(1 + next() % 64) : fabs(rand_double()) + 1e-3;
+    if (!isfinite(h->fs) || !(h->fs > 0))
+        h->fs = 1000.0;
+    h->n = 2 * (1 + next() % (VIB_DFT_MAX_N / 2));
+    h->lines = h->n / 2 + 1;
+    h->df = next() % 2 ? h->fs / (double)h->n : rand_double();
+    h->window.kind = (vib_window_kind)(next() % VIB_WINDOW_COUNT);
+    h->window.symmetric = next() % 2;
+    if (h->window.kind == VIB_WINDOW_EXPONENTIAL || h->window.kind == VIB_WINDOW_FORCE)
+        h->window.param = next() % 2 ? (double)(1 + next() % 100) / 100.0
+                                     : (double)(1 + (next() >> 12)) * 0x1p-52;
+    h->enbw_hz = rand_double();
+    h->scaling = (vib_scaling)(next() % (VIB_SCALING_ASD + 1));
+    rand_text(h->unit, VIB_SPECTRUM_UNIT_MAX, bad_at == 0);
+    rand_text(h->channel_unit, VIB_UNIT_MAX, bad_at == 1);
+    h->detrend = (vib_detrend)(next() % 3);
+    h->overlap = next() % 2 ? (double)(next() % 100) / 100.0 : rand_double();
+    h->average.mode = (vib_avg_mode)(next() % 4);
+    h->average.k = h->average.mode == VIB_AVG_NONE   ? 0
+                   : h->average.mode == VIB_AVG_LINEAR ? (unsigned)(next() % 1000001)
+                                                       : 1 + (unsigned)(next() % 1000000);
+    h->avg_count = (unsigned)next();
+    h->avg_done = next() % 2;
+    h->npeaks = next() % 4 == 0 ? VIB_MAX_PEAKS : next() % 8;
+    for (size_t i = 0; i < h->npeaks; i++)
+        h->peaks[i] = (vib_peak){rand_double(), rand_double(), 0};
+    h->dft_checked = next() % 4 == 0 ? next() : next() % 1000;
+    h->dft_max_rel_err = rand_double();
+    h->has_diag = next() % 3 != 0 || bad_at == 2;
+    if (!h->has_diag)
+        return;
+    vib_diagnostics *d = &h->diag;
+    vib_alias_diag *a = &d->aliasing;
+    rand_verdict(&a->v, bad_at == 2 && next() % 3 == 0);
+    a->edge_ratio = rand_double();
+    a->nfolded = next() % (VIB_DIAG_MAX_EXPECT + VIB_DIAG_MAX_LEAK_PEAKS + 1);
+    for (size_t i = 0; i < a->nfolded; i++)
+        a->folded[i] = (vib_alias_fold){rand_double(), rand_double()};
+    a->rules = (unsigned)next();
+    vib_leak_diag *l = &d->leakage;
+    rand_verdict(&l->v, bad_at == 2 && next() % 2 == 0);
+    l->peak_offset_bins = rand_double();
+    l->score = rand_double();
+    l->end_mismatch = rand_double();
+    l->npeaks = next() % (VIB_DIAG_MAX_LEAK_PEAKS + 2);
+    for (size_t i = 0; i < VIB_DIAG_MAX_LEAK_PEAKS; i++)
+        l->peaks[i] = (vib_leak_peak){rand_double(), rand_double(), rand_double(), rand_double()};
+    l->suggest_n = next() % 2 ? 0 : next() % 2 ? (size_t)(next() % 65536) : (size_t)next();
+    vib_gap_diag *g = &d->gaps;
+    rand_verdict(&g->v, bad_at == 2);
+    g->missing = rand_double();
+    g->method = (vib_gap_method)(next() % 4);
+    g->energy_lost = rand_double();
+    g->missing_samples = next();
+    g->blocks_full = next() % 100;
+    g->blocks_ls = next() >> (next() % 64);
+    g->blocks_skipped = next();
+}
+
+static json_t *rand_json(int depth)
+{
+    char text[64];
+    switch (next() % (depth > 2 ? 6 : 8)) {
+    case 0: return json_null();
+    case 1: return json_boolean(next() % 2);
+    case 2: return json_integer((json_int_t)next());
+    case 3: {
+        double v = rand_double();
+        return isfinite(v) ? json_real(v) : json_null();
+    }
+    case 4:
+    case 5: rand_text(text, sizeof text - 1, false); return json_string(text);
+    case 6: {
+        json_t *a = json_array();
+        for (int i = (int)(next() % 4); i > 0; i--)
+            json_array_append_new(a, rand_json(depth + 1));
+        return a;
+    }
+    default: {
+        json_t *o = json_object();
+        for (int i = (int)(next() % 4); i > 0; i--) {
+            rand_text(text, 12, false);
+            json_object_set_new(o, text, rand_json(depth + 1));
+        }
+        return o;
+    }
+    }
+}
+
+/* An extra diagnostics object: some of the header's own names (replacing
+ * them), dft_check (ignored), and others. */
+static json_t *rand_extra(void)
+{
+    static const char *names[] = {"dft_check", "aliasing", "leakage", "gaps",
+                                  "x", "zz\"q", "\u00fcnits", "tone\n"};
+    json_t *o = json_object();
+    for (int i = (int)(next() % 5); i > 0; i--)
+        json_object_set_new(o, names[next() % 8], rand_json(0));
+    return o;
+}
+
+static char big_a[1 << 17], big_b[1 << 17];
+
+/* rc, length and bytes of both encoders; then both parsed and compared. */
+static void compare_with_reference(const vib_spectrum_header *h, const json_t *extra,
+                                   int *errors_seen)
+{
+    size_t la = 1, lb = 2;
+    vib_error ea = {0}, eb = {0};
+    int ra = ref_encode(h, extra, big_a, sizeof big_a, &la, &ea);
+    int rb = vib_spectrum_header_encode(h, extra, big_b, sizeof big_b, &lb, &eb);
+    if (ra != rb || la != lb)
+        fail_msg("reference rc %d len %zu (%s), new rc %d len %zu (%s)", ra, la, ea.msg, rb, lb,
+                 eb.msg);
+    if (ra != VIB_OK) {
+        (*errors_seen)++;
+        assert_int_equal(la, 0);
+        assert_non_null(eb.msg[0] ? eb.msg : NULL);
+        return;
+    }
+    if (memcmp(big_a, big_b, la) != 0) {
+        size_t i = 0;
+        while (big_a[i] == big_b[i])
+            i++;
+        fail_msg("bytes differ at %zu:\n  ref %.80s\n  new %.80s", i, big_a + (i > 20 ? i - 20 : 0),
+                 big_b + (i > 20 ? i - 20 : 0));
+    }
+    json_error_t je;
+    json_t *ja = json_loadb(big_a, la, 0, &je), *jb = json_loadb(big_b, lb, 0, &je);
+    assert_non_null(ja);
+    assert_non_null(jb);
+    assert_true(json_equal(ja, jb));
+    json_decref(ja);
+    json_decref(jb);
+    /* The malloc'd form is the same text, NUL-terminated. */
+    size_t lc = 0;
+    char *c = vib_spectrum_header_encode_alloc(h, extra, &lc, &eb);
+    assert_non_null(c);
+    assert_int_equal(lc, la);
+    assert_memory_equal(c, big_a, la);
+    assert_int_equal(c[lc], '\0');
+    free(c);
+}
+
+static void test_random_headers_match_reference(void **state)
+{
+    (void)state;
+    int errors = 0, with_diag = 0, with_extra = 0, big = 0;
+    vib_spectrum_header h;
+    for (int iter = 0; iter < 6000; iter++) {
+        rand_header(&h, iter % 40 == 39);
+        if (iter % 97 == 5)
+            h.npeaks = VIB_MAX_PEAKS + 1 + next() % 3;       /* refused by both */
+        if (iter % 89 == 7)
+            h.seq = (uint64_t)INT64_MAX + 1 + next() % 5;     /* refused by both */
+        if (iter % 83 == 3)
+            h.channel[next() % (strlen(h.channel) + 1)] = "/ \x01\x80"[next() % 4];
+        json_t *extra = iter % 4 == 0 ? rand_extra() : NULL;
+        if (iter % 151 == 0) {
+            json_decref(extra);
+            extra = json_array();                             /* not an object: refused */
+        }
+        with_diag += h.has_diag;
+        with_extra += extra != NULL;
+        compare_with_reference(&h, extra, &errors);
+        size_t len;
+        if (vib_spectrum_header_encode(&h, extra, NULL, 0, &len, NULL) == VIB_ERANGE)
+            big += len > 4096;
+        json_decref(extra);
+    }
+    printf("random headers: 6000 (%d with diagnostics, %d with an extra object, %d over "
+           "4096 bytes), %d refused by both\n", with_diag, with_extra, big, errors);
+    assert_true(errors > 100 && errors < 1000 && big > 50);
+}
+
+static bool same_double(double want, double got)
+{
+    if (!isfinite(want))
+        return isnan(got);   /* written null, read back as NaN */
+    return memcmp(&want, &got, sizeof want) == 0;
+}
+
+#define SAME(field) \
+    do { \
+        if (!same_double(h.field, back.field)) \
+            fail_msg("%s: %a encoded, %a decoded", #field, h.field, back.field); \
+    } while (0)
+
+static void test_random_headers_decode_bit_exact(void **state)
+{
+    (void)state;
+    vib_spectrum_header h, back;
+    for (int iter = 0; iter < 3000; iter++) {
+        rand_header(&h, false);
+        json_t *extra = iter % 3 == 0 ? rand_extra() : NULL;
+        size_t len;
+        vib_error err = {0};
+        if (vib_spectrum_header_encode(&h, extra, big_b, sizeof big_b, &len, &err) != VIB_OK)
+            fail_msg("encode: %s", err.msg);
+        json_t *diag = NULL;
+        if (vib_spectrum_header_decode(big_b, len, &back, &diag, &err) != VIB_OK)
+            fail_msg("decode: %s\n%.*s", err.msg, (int)len, big_b);
+        assert_string_equal(back.channel, h.channel);
+        assert_true(back.seq == h.seq);
+        SAME(t_start);
+        SAME(t_end);
+        SAME(fs);
+        assert_true(back.n == h.n && back.lines == h.lines);
+        SAME(df);
+        assert_int_equal(back.window.kind, h.window.kind);
+        assert_int_equal(back.window.symmetric, h.window.symmetric);
+        SAME(window.param);
+        SAME(enbw_hz);
+        assert_int_equal(back.scaling, h.scaling);
+        assert_string_equal(back.unit, h.unit);
+        assert_string_equal(back.channel_unit, h.channel_unit);
+        assert_int_equal(back.detrend, h.detrend);
+        SAME(overlap);
+        assert_int_equal(back.average.mode, h.average.mode);
+        assert_int_equal(back.average.k, h.average.k);
+        assert_int_equal(back.avg_count, h.avg_count);
+        assert_int_equal(back.avg_done, h.avg_done);
+        assert_int_equal(back.npeaks, h.npeaks);
+        for (size_t i = 0; i < h.npeaks; i++) {
+            SAME(peaks[i].freq_hz);
+            SAME(peaks[i].value);
+            double bin = back.peaks[i].freq_hz / back.df;
+            assert_memory_equal(&back.peaks[i].bin, &bin, sizeof bin);
+        }
+        assert_true(back.dft_checked == (h.dft_checked > INT64_MAX ? INT64_MAX : h.dft_checked));
+        SAME(dft_max_rel_err);
+        assert_false(back.has_diag);
+        /* The diagnostics object is the reference's. */
+        json_t *want = NULL;
+        assert_int_equal(ref_build(&h, extra, &want, &err), VIB_OK);
+        assert_true(json_equal(json_object_get(want, "diagnostics"), diag));
+        json_decref(want);
+        json_decref(diag);
+        json_decref(extra);
+    }
+}
+
+/* Every capacity from 0 to the full length: VIB_ERANGE with the full length,
+ * nothing written past cap (an exact-size heap block, for ASan, and guard
+ * bytes after it), and what is written a prefix of the full text. */
+static void test_every_short_buffer(void **state)
+{
+    (void)state;
+    vib_spectrum_header h;
+    for (int iter = 0; iter < 30; iter++) {
+        rand_header(&h, false);
+        if (iter < 3)
+            h = sample_header();
+        json_t *extra = iter % 4 == 1 ? rand_extra() : NULL;
+        size_t full;
+        vib_error err = {0};
+        assert_int_equal(vib_spectrum_header_encode(&h, extra, big_a, sizeof big_a, &full, &err),
+                         VIB_OK);
+        size_t len = 0;
+        assert_int_equal(vib_spectrum_header_encode(&h, extra, NULL, 1 << 20, &len, &err),
+                         VIB_ERANGE);
+        assert_int_equal(len, full);
+        for (size_t cap = 0; cap <= full; cap++) {
+            char *buf = malloc(cap ? cap : 1);
+            assert_non_null(buf);
+            memset(buf, 0x5A, cap);
+            len = 0;
+            int rc = vib_spectrum_header_encode(&h, extra, buf, cap, &len, &err);
+            assert_int_equal(len, full);
+            if (cap < full) {
+                assert_int_equal(rc, VIB_ERANGE);
+            } else {
+                assert_int_equal(rc, VIB_OK);
+                assert_memory_equal(buf, big_a, full);
+            }
+            size_t k = 0;
+            while (k < cap && buf[k] == big_a[k])
+                k++;
+            for (size_t i = k; i < cap; i++)
+                assert_int_equal((unsigned char)buf[i], 0x5A);   /* untouched after the prefix */
+            free(buf);
+            memset(big_b, 0x5A, full + 64);
+            assert_int_equal(vib_spectrum_header_encode(&h, extra, big_b, cap, &len, &err),
+                             cap < full ? VIB_ERANGE : VIB_OK);
+            for (size_t i = cap; i < full + 64; i++)
+                assert_int_equal((unsigned char)big_b[i], 0x5A);
+        }
+        json_decref(extra);
+    }
+}
+
+/* A header from a real analyzer with diagnostics on and a unit that needs
+ * escapes: the same bytes as the reference. */
+static void test_escapes_and_utf8(void **state)
+{
+    (void)state;
+    vib_spectrum_header h = sample_header();
+    strcpy(h.unit, "\"q\\\x01\t\x7f\u00b5m/s\u00b2\xf0\x9f\x98\x80");
+    strcpy(h.channel_unit, "\u00b5\u00e9");
+    h.has_diag = true;
+    h.diag.gaps.v.nreasons = 1;
+    strcpy(h.diag.gaps.v.reasons[0], "line\nbreak \"quoted\" \u2028");
+    int errors = 0;
+    compare_with_reference(&h, NULL, &errors);
+    assert_int_equal(errors, 0);
+    size_t len;
+    vib_error err = {0};
+    assert_int_equal(vib_spectrum_header_encode(&h, NULL, big_b, sizeof big_b, &len, &err),
+                     VIB_OK);
+    big_b[len] = '\0';
+    assert_non_null(strstr(big_b, "\"unit\":\"\\\"q\\\\\\u0001\\t\x7f\u00b5m/s\u00b2"
+                                  "\xf0\x9f\x98\x80\""));
+    assert_non_null(strstr(big_b, "\"reasons\":[\"line\\nbreak \\\"quoted\\\" \u2028\"]"));
+    /* Invalid UTF-8: refused (as jansson refused it), nothing claimed written. */
+    h.unit[1] = (char)0xFF;
+    len = 7;
+    assert_int_equal(vib_spectrum_header_encode(&h, NULL, big_b, sizeof big_b, &len, &err),
+                     VIB_ENOMEM);
+    assert_int_equal(len, 0);
+    assert_null(vib_spectrum_header_encode_alloc(&h, NULL, &len, &err));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -426,6 +839,10 @@ int main(void)
         cmocka_unit_test(test_from_analyzer_result),
         cmocka_unit_test(test_payload_and_topic),
         cmocka_unit_test(test_random_bytes),
+        cmocka_unit_test(test_random_headers_match_reference),
+        cmocka_unit_test(test_random_headers_decode_bit_exact),
+        cmocka_unit_test(test_every_short_buffer),
+        cmocka_unit_test(test_escapes_and_utf8),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
