@@ -2,8 +2,12 @@
  * as "damping/<channel>" (JSON header: type "damping", channel, t, modes,
  * half_power, ...; empty payload) and kept in a ring of the last
  * VIBD_DAMPING_EVENTS events for the query command damping.  The latest
- * event's samples are kept too (float32, bounded by decay_max_s * fs), for
- * plots.  Everything is allocated at create time.
+ * event's samples are kept too, for plots, as the reply carries them
+ * (float32, at most 16384 values: past that, min/max pairs), and its picked
+ * peaks.  Between events a track holds its struct, that 64 KiB, the ring and
+ * the lib's detector (a few hundred bytes); the detector allocates an
+ * event's buffer at its trigger and its analysis' scratch at its end, and
+ * frees both (docs/damping.md, "Memory and cost").
  */
 #ifndef VIBD_DAMPING_TRACK_H
 #define VIBD_DAMPING_TRACK_H
@@ -41,8 +45,9 @@ void vibd_damping_track_gap(vibd_damping_track *t, uint64_t count);
  * new object, NULL when out of memory. */
 json_t *vibd_damping_track_json(const vibd_damping_track *t, bool signal);
 
-/* For status: events, triggers, rejected, ...; t NULL (no detector): the same
- * members, all 0. */
+/* For status: events, triggers, rejected, ..., out_of_memory (events dropped
+ * because their memory could not be allocated); t NULL (no detector): the
+ * same members, all 0. */
 json_t *vibd_damping_track_stats_json(const vibd_damping_track *t);
 
 #endif

@@ -12,7 +12,11 @@
  * counted between crossings of +-floor/2) is below the noise floor
  * END_FACTOR * level, or when decay_max_s is full.
  *
- * Analysis (preallocated buffers only): the segment runs from the largest
+ * Memory: the event's samples are kept from its trigger to its end, the
+ * analysis' scratch and transform plan only while it runs (docs/damping.md,
+ * "Memory and cost"); between events a detector holds its struct.
+ *
+ * Analysis: the segment runs from the largest
  * |x| of the event to its end.  Its spectrum with an exponential window
  * (EXP_NEPERS over the segment, so that truncation does not leak) gives the
  * modes; its rectangular spectrum (the decay's own Lorentzian) gives the
@@ -89,11 +93,7 @@ struct vib_damping {
     vib_damping_config cfg;
     double fs;
     size_t cap;                 /* event buffer, samples */
-    double *buf, *y;            /* the event (minus dc), a band-passed copy */
-    size_t npad;
-    vib_dft *plan;
-    double *pad, *re, *im, *pw; /* npad; npad/2+1 each */
-    double *peak_t, *peak_v;    /* VIB_DAMPING_MAX_MODES * VIB_DAMPING_MAX_PEAKS each */
+    size_t npad;                /* the transform size of the analysis */
 
     /* stream state */
     uint64_t pos;               /* stream position of the next sample */
@@ -103,15 +103,51 @@ struct vib_damping {
     double dc, level, env;
     double shadow_dc, shadow_level;
     bool in_event;
+    bool no_storage;            /* the event's buffer could not be allocated (or grown) */
     size_t len;
     uint64_t event_pos;         /* stream position of buf[0] */
     double level0, dc0;         /* frozen at the trigger */
     int sign;
     uint64_t halves;
-    size_t *dq, dq_head, dq_tail;   /* cap entries */
 
+    /* The event's storage, allocated at the trigger, grown by doubling up to
+     * cap as the event goes on (most end long before decay_max_s) and freed
+     * at its end: the samples minus dc and the monotonic queue's indices
+     * (room of each). */
+    double *buf;
+    uint32_t *dq;
+    size_t room, dq_head, dq_tail;
+
+    /* The analysis' scratch, allocated when an event ends and freed after
+     * it (one block, and the transform's plan): pad (npad), re, im (npad/2+1
+     * each), peak_t, peak_v (max_modes * VIB_DAMPING_MAX_PEAKS each).  The
+     * power spectrum and the band-passed copy of the event reuse pad. */
+    double *pad, *re, *im, *pw, *y, *peak_t, *peak_v;
+    vib_dft *plan;
+
+    size_t mem_limit;           /* vib_damping_set_memory_limit; 0: none */
     vib_damping_stats stats;
 };
+
+#define EVENT_FIRST_ROOM 16384  /* samples of storage at a trigger (then doubled) */
+#define EVENT_SAMPLE_BYTES (sizeof(double) + sizeof(uint32_t))
+_Static_assert(VIB_DFT_MAX_N / 2 <= UINT32_MAX, "the queue's indices are 32 bits");
+
+static size_t event_bytes(const vib_damping *d) { return d->cap * EVENT_SAMPLE_BYTES; }
+
+static size_t analysis_bytes(const vib_damping *d)
+{
+    size_t lines = d->npad / 2 + 1;
+    return (d->npad + 2 * lines + 2 * d->cfg.max_modes * VIB_DAMPING_MAX_PEAKS) * sizeof(double);
+}
+
+/* malloc, failing beyond the memory limit (as out of memory would). */
+static void *event_alloc(const vib_damping *d, size_t bytes)
+{
+    if (d->mem_limit && bytes > d->mem_limit)
+        return NULL;
+    return malloc(bytes);
+}
 
 vib_damping *vib_damping_create(const vib_damping_config *cfg, double fs, vib_error *err)
 {
@@ -139,47 +175,83 @@ vib_damping *vib_damping_create(const vib_damping_config *cfg, double fs, vib_er
     d->npad = 64;
     while (d->npad < 2 * d->cap)
         d->npad *= 2;
-    size_t lines = d->npad / 2 + 1;
-    d->buf = malloc(d->cap * sizeof *d->buf);
-    d->y = malloc(d->cap * sizeof *d->y);
-    d->pad = malloc(d->npad * sizeof *d->pad);
-    d->re = malloc(lines * sizeof *d->re);
-    d->im = malloc(lines * sizeof *d->im);
-    d->pw = malloc(lines * sizeof *d->pw);
-    d->peak_t = malloc(VIB_DAMPING_MAX_MODES * VIB_DAMPING_MAX_PEAKS * sizeof *d->peak_t);
-    d->peak_v = malloc(VIB_DAMPING_MAX_MODES * VIB_DAMPING_MAX_PEAKS * sizeof *d->peak_v);
-    d->dq = malloc(d->cap * sizeof *d->dq);
-    if (!d->dq || !d->buf || !d->y || !d->pad || !d->re || !d->im || !d->pw || !d->peak_t || !d->peak_v) {
-        vib_fail(err, VIB_ENOMEM, "damping: out of memory for %zu-sample events", d->cap);
-        vib_damping_destroy(d);
-        return NULL;
-    }
-    d->plan = vib_dft_create(d->npad, err);
-    if (!d->plan) {
-        vib_damping_destroy(d);
-        return NULL;
-    }
     d->a_env = exp(-1 / fmax(fs * ENV_RELEASE_S, 2.0));
     d->a_level = 1 - exp(-1 / (fs * LEVEL_TAU_S));
     d->warm = (uint64_t)fmax(ceil(WARM_S * fs), WARM_MIN);
     return d;
 }
 
+static void free_event(vib_damping *d)
+{
+    free(d->buf);
+    free(d->dq);
+    d->buf = NULL;
+    d->dq = NULL;
+    d->room = 0;
+}
+
+/* The event's storage grown (or made) to room samples; false when out of
+ * memory (what it held is kept). */
+static bool event_room(vib_damping *d, size_t room)
+{
+    if (d->mem_limit && room * EVENT_SAMPLE_BYTES > d->mem_limit)
+        return false;
+    double *b = realloc(d->buf, room * sizeof *b);
+    if (!b)
+        return false;
+    d->buf = b;
+    uint32_t *q = realloc(d->dq, room * sizeof *q);
+    if (!q)
+        return false;
+    d->dq = q;
+    d->room = room;
+    return true;
+}
+
+static void free_analysis(vib_damping *d)
+{
+    vib_dft_destroy(d->plan);
+    d->plan = NULL;
+    free(d->pad);
+    d->pad = d->re = d->im = d->pw = d->y = d->peak_t = d->peak_v = NULL;
+}
+
+/* The analysis' scratch; false when out of memory (nothing held). */
+static bool alloc_analysis(vib_damping *d)
+{
+    size_t lines = d->npad / 2 + 1, peaks = d->cfg.max_modes * VIB_DAMPING_MAX_PEAKS;
+    if (!(d->pad = event_alloc(d, analysis_bytes(d))))
+        return false;
+    d->re = d->pad + d->npad;
+    d->im = d->re + lines;
+    d->peak_t = d->im + lines;
+    d->peak_v = d->peak_t + peaks;
+    d->pw = d->pad;          /* written from re and im, after the transform */
+    d->y = d->pad;           /* the band-passed event, after both spectra */
+    if (!(d->plan = vib_dft_create(d->npad, NULL))) {
+        free_analysis(d);
+        return false;
+    }
+    return true;
+}
+
 void vib_damping_destroy(vib_damping *d)
 {
     if (!d)
         return;
-    vib_dft_destroy(d->plan);
-    free(d->buf);
-    free(d->y);
-    free(d->pad);
-    free(d->re);
-    free(d->im);
-    free(d->pw);
-    free(d->peak_t);
-    free(d->peak_v);
-    free(d->dq);
+    free_event(d);
+    free_analysis(d);
     free(d);
+}
+
+void vib_damping_set_memory_limit(vib_damping *d, size_t bytes) { d->mem_limit = bytes; }
+
+void vib_damping_memory(const vib_damping *d, vib_damping_memory_info *out)
+{
+    out->idle = sizeof *d;
+    out->event = event_bytes(d);
+    out->analysis = analysis_bytes(d);
+    out->npad = d->npad;
 }
 
 void vib_damping_stats_get(const vib_damping *d, vib_damping_stats *out) { *out = d->stats; }
@@ -361,6 +433,8 @@ static vib_logdec_status analyse_mode(vib_damping *d, size_t n, size_t s0, const
     return st;
 }
 
+static void analyse_segment(vib_damping *d, size_t s0, vib_damping_fn cb, void *ctx);
+
 static void analyse(vib_damping *d, vib_damping_fn cb, void *ctx)
 {
     size_t n = d->len;
@@ -373,6 +447,19 @@ static void analyse(vib_damping *d, vib_damping_fn cb, void *ctx)
         d->stats.rejected++;
         return;
     }
+    if (!alloc_analysis(d)) {
+        d->stats.out_of_memory++;
+        d->stats.rejected++;
+        return;
+    }
+    analyse_segment(d, s0, cb, ctx);
+    free_analysis(d);
+}
+
+/* The event buf[0..len) from its largest sample s0, with the scratch held. */
+static void analyse_segment(vib_damping *d, size_t s0, vib_damping_fn cb, void *ctx)
+{
+    size_t n = d->len, len = n - s0;
     const double *seg = d->buf + s0;
     mode_cand modes[VIB_DAMPING_MAX_MODES];
     segment_power(d, seg, len, EXP_NEPERS);
@@ -464,8 +551,11 @@ static void analyse(vib_damping *d, vib_damping_fn cb, void *ctx)
 
 static void end_event(vib_damping *d, bool timeout, vib_damping_fn cb, void *ctx)
 {
-    analyse(d, cb, ctx);
+    if (!d->no_storage)
+        analyse(d, cb, ctx);
+    free_event(d);
     d->in_event = false;
+    d->no_storage = false;
     if (timeout) {
         /* A lasting change of level (a steady signal switched on) becomes
          * the new normal, so that it does not trigger again and again. */
@@ -481,11 +571,26 @@ static void abandon(vib_damping *d)
     if (!d->in_event)
         return;
     d->in_event = false;
-    d->stats.rejected++;
-    d->stats.abandoned++;
+    if (!d->no_storage) {       /* (one without storage is counted already) */
+        d->stats.rejected++;
+        d->stats.abandoned++;
+    }
+    free_event(d);
+    d->no_storage = false;
     d->env = 0;
 }
 
+/* Out of memory for the event's samples: it still runs (so that it triggers
+ * once) until decay_max_s, and is dropped. */
+static void drop_storage(vib_damping *d)
+{
+    free_event(d);
+    d->no_storage = true;
+    d->stats.out_of_memory++;
+    d->stats.rejected++;
+}
+
+/* The event's storage is allocated here, grown in event_sample. */
 static void start_event(vib_damping *d)
 {
     d->in_event = true;
@@ -499,16 +604,27 @@ static void start_event(vib_damping *d)
     d->halves = 0;
     d->dq_head = d->dq_tail = 0;
     d->stats.triggers++;
+    d->no_storage = false;
+    if (!event_room(d, d->cap < EVENT_FIRST_ROOM ? d->cap : EVENT_FIRST_ROOM))
+        drop_storage(d);
 }
 
+/* (The envelope is not followed during an event: it restarts from 0 after.) */
 static void event_sample(vib_damping *d, double v, vib_damping_fn cb, void *ctx)
 {
     double s = v - d->dc0, u = fabs(s);
-    size_t i = d->len;
-    d->buf[d->len++] = s;
-    d->env = fmax(u, d->env * d->a_env);
+    size_t i = d->len++;
     d->shadow_dc += d->a_level * (v - d->shadow_dc);
     d->shadow_level += d->a_level * (fabs(v - d->shadow_dc) - d->shadow_level);
+    if (i == d->room && !d->no_storage &&
+        !event_room(d, 2 * d->room < d->cap ? 2 * d->room : d->cap))
+        drop_storage(d);
+    if (d->no_storage) {
+        if (d->len == d->cap)
+            end_event(d, true, cb, ctx);
+        return;
+    }
+    d->buf[i] = s;
     /* Half-cycles: sign changes between crossings of +-floor/2. */
     double floor_v = END_FACTOR * d->level0;
     int sg = s > floor_v / 2 ? 1 : s < -floor_v / 2 ? -1 : d->sign;
@@ -519,7 +635,7 @@ static void event_sample(vib_damping *d, double v, vib_damping_fn cb, void *ctx)
      * far): a monotonic queue of indices into buf. */
     while (d->dq_tail > d->dq_head && fabs(d->buf[d->dq[d->dq_tail - 1]]) <= u)
         d->dq_tail--;
-    d->dq[d->dq_tail++] = i;
+    d->dq[d->dq_tail++] = (uint32_t)i;
     if (d->halves >= 2) {
         size_t w = 2 * (size_t)ceil((double)d->len / (double)d->halves);
         while (d->dq[d->dq_head] + w <= i)
@@ -533,39 +649,69 @@ static void event_sample(vib_damping *d, double v, vib_damping_fn cb, void *ctx)
         end_event(d, true, cb, ctx);
 }
 
-static void idle_sample(vib_damping *d, double v)
+/* Samples outside an event, x[0], x[stride], ... (count of them), until one
+ * fires the trigger: returns how many went by (the one that fires is not
+ * consumed: it is the event's first sample).  The state lives in registers
+ * for the run; u = |x - dc| is finite here, so max(u, env a) is a plain
+ * comparison (what fmax gives for numbers).  Per sample, as before:
+ *   env = max(u, env a_env); armed (after the warm-up and the hold-off),
+ *   env > decay_trigger level (level > 0) fires; otherwise dc and level
+ *   follow x (plain means over the warm-up, exponential after it). */
+static size_t idle_run(vib_damping *d, const double *x, size_t count, size_t stride)
 {
-    double u = fabs(v - d->dc);
-    d->env = fmax(u, d->env * d->a_env);
-    if (d->seen >= d->warm && d->pos >= d->holdoff_until && d->level > 0 &&
-        d->env > d->cfg.decay_trigger * d->level) {
-        start_event(d);
-        return;
+    uint64_t pos = d->pos, seen = d->seen;
+    const uint64_t warm = d->warm, hold = d->holdoff_until;
+    double dc = d->dc, level = d->level, env = d->env;
+    const double a_env = d->a_env, a = d->a_level, trig = d->cfg.decay_trigger;
+    size_t i = 0;
+    for (; i < count && seen < warm; i++, pos++) {
+        double v = x[i * stride];
+        if (!isfinite(v))
+            continue;
+        double u = fabs(v - dc), e = env * a_env;
+        env = u > e ? u : e;
+        seen++;
+        dc += (v - dc) / (double)seen;
+        level += (fabs(v - dc) - level) / (double)seen;
     }
-    d->seen++;
-    if (d->seen <= d->warm) {
-        d->dc += (v - d->dc) / (double)d->seen;
-        d->level += (fabs(v - d->dc) - d->level) / (double)d->seen;
-    } else {
-        d->dc += d->a_level * (v - d->dc);
-        d->level += d->a_level * (fabs(v - d->dc) - d->level);
+    for (; i < count; i++, pos++) {
+        double v = x[i * stride];
+        if (!isfinite(v))
+            continue;
+        double u = fabs(v - dc), e = env * a_env;
+        env = u > e ? u : e;
+        if (env > trig * level && level > 0 && pos >= hold)
+            break;
+        seen++;
+        dc += a * (v - dc);
+        level += a * (fabs(v - dc) - level);
     }
+    d->pos = pos;
+    d->seen = seen;
+    d->dc = dc;
+    d->level = level;
+    d->env = env;
+    return i;
 }
 
 void vib_damping_push(vib_damping *d, const double *x, size_t count, size_t stride,
                       vib_damping_fn cb, void *ctx)
 {
-    for (size_t i = 0; i < count; i++) {
-        double v = x[i * stride];
-        if (!isfinite(v)) {
-            abandon(d);
-        } else {
-            if (!d->in_event)
-                idle_sample(d, v);
-            if (d->in_event)
+    size_t i = 0;
+    while (i < count) {
+        if (!d->in_event) {
+            i += idle_run(d, x + i * stride, count - i, stride);
+            if (i == count)
+                break;
+            start_event(d);         /* x[i * stride] fired the trigger */
+        }
+        for (; i < count && d->in_event; i++, d->pos++) {
+            double v = x[i * stride];
+            if (!isfinite(v))
+                abandon(d);
+            else
                 event_sample(d, v, cb, ctx);
         }
-        d->pos++;
     }
 }
 

@@ -17,8 +17,14 @@
  * the -3 dB points interpolated, flagged resolution_limited when the peak
  * spans too few bins to trust.  docs/damping.md has every rule.
  *
- * Everything is allocated at create time (the event buffer holds
- * decay_max_s * fs samples); pushing allocates nothing.  An event is handed
+ * Memory follows the events: with no event in progress a detector holds
+ * only its own struct (a few hundred bytes).  At a trigger it allocates the
+ * event's buffer (12 bytes a sample: 16384 samples, doubled as the event
+ * goes on, up to decay_max_s * fs), and when the
+ * event ends the analysis' scratch (the padded transform's arrays and plan)
+ * for the duration of the analysis; both are freed after it (see
+ * vib_damping_memory).  Nothing is allocated per sample or per block.  An
+ * allocation that fails drops that event (stats: out_of_memory).  An event is handed
  * to a callback with pointers valid during the call.  The event's start is
  * the envelope's maximum (the segment analysed), its signal the samples from
  * there minus the pre-trigger mean (offset), so that a plot can draw the
@@ -123,9 +129,26 @@ typedef struct {
     uint64_t modes_few_cycles;    /* fewer than 3 cycles well above the noise */
     uint64_t modes_not_decaying;  /* slope >= 0 or under 0.1 neper over the fit */
     uint64_t modes_low_r2;        /* R^2 below min_r2 (or a degenerate fit) */
+    uint64_t out_of_memory;       /* events dropped: their buffer or analysis could not
+                                     be allocated (counted in rejected too) */
 } vib_damping_stats;
 
 void vib_damping_stats_get(const vib_damping *d, vib_damping_stats *out);
+
+/* What a detector holds, bytes: idle always; event (at most: the buffer
+ * grows with the event) from a trigger to the event's end; analysis (plus a
+ * transform plan of npad points) while an ended event is analysed, inside
+ * vib_damping_push / flush. */
+typedef struct {
+    size_t idle, event, analysis;
+    size_t npad;
+} vib_damping_memory_info;
+
+void vib_damping_memory(const vib_damping *d, vib_damping_memory_info *out);
+
+/* For tests: an allocation at an event of more than bytes fails as out of
+ * memory would (the transform plan is not counted).  0: no limit. */
+void vib_damping_set_memory_limit(vib_damping *d, size_t bytes);
 
 /* The event as the damping/<channel> header's members (without type,
  * channel and t, which the caller adds): "modes" [{freq_hz, fd_hz, fn_hz,

@@ -152,7 +152,7 @@ def test_noise_alone_gives_no_damping(daemon):
 
 STATS = ("events", "triggers", "rejected", "abandoned", "modes_found", "modes_reported",
          "modes_few_cycles", "modes_not_decaying", "modes_low_r2", "published", "kept",
-         "encode_errors", "signal_cut")
+         "encode_errors", "signal_cut", "out_of_memory")
 
 
 def test_channels_without_damping(daemon):

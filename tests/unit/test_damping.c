@@ -571,6 +571,183 @@ static void test_bandpass(void **state)
     assert_int_not_equal(vib_bandpass_design(&bp, fs, 0, 8, 600, 8, &err), VIB_OK);
 }
 
+/* Pushed one sample at a time, in odd chunks or all at once: the same events,
+ * bit for bit (the idle run resumes where a push ended, a trigger on a
+ * chunk's last sample starts its event in the next push). */
+static void test_chunking(void **state)
+{
+    (void)state;
+    double fs = 6000, onsets[] = {1.0, 2.2, 2.9};
+    mode_spec m[] = {{230, 0.01, 1.0, 0.3}, {610, 0.02, 0.6, 1.2}};
+    size_t n = (size_t)(4.5 * fs);
+    double *x = synth(fs, n, sigma_40db(0.6), onsets, 3, m, 2, 21);
+    x[(size_t)(0.5 * fs)] = NAN;            /* in the idle run */
+    x[(size_t)(2.25 * fs)] = INFINITY;      /* in an event */
+    vib_damping_config cfg;
+    vib_damping_config_defaults(&cfg);
+    static const size_t chunks[] = {1, 7, 1000, 4096, 1u << 20};
+    events e[5];
+    vib_damping_stats st[5];
+    for (size_t c = 0; c < 5; c++)
+        run(&cfg, fs, x, n, chunks[c], &e[c], &st[c]);
+    free(x);
+    assert_true(e[0].n >= 2);
+    for (size_t c = 1; c < 5; c++) {
+        assert_int_equal(e[c].n, e[0].n);
+        assert_memory_equal(&st[c], &st[0], sizeof st[0]);
+        for (size_t i = 0; i < e[0].n && i < MAX_EVENTS; i++) {
+            assert_int_equal(e[c].ev[i].start_sample, e[0].ev[i].start_sample);
+            assert_int_equal(e[c].ev[i].end_sample, e[0].ev[i].end_sample);
+            assert_int_equal(e[c].ev[i].nmodes, e[0].ev[i].nmodes);
+            assert_true(e[c].ev[i].offset == e[0].ev[i].offset);
+            for (size_t k = 0; k < e[0].ev[i].nmodes; k++) {
+                assert_true(e[c].modes[i][k].zeta == e[0].modes[i][k].zeta);
+                assert_true(e[c].modes[i][k].fn_hz == e[0].modes[i][k].fn_hz);
+                assert_true(e[c].modes[i][k].amp0 == e[0].modes[i][k].amp0);
+            }
+        }
+    }
+    assert_int_equal(st[0].abandoned, 1);
+}
+
+/* What a detector holds: with no event in progress its struct only (the
+ * goal: at most 256 KiB per channel at 51.2 kHz, decay_max_s 2); an event's
+ * buffer is 12 bytes a sample; the analysis' scratch is the padded transform
+ * size's arrays. */
+static void test_memory(void **state)
+{
+    (void)state;
+    vib_damping_config cfg;
+    vib_damping_config_defaults(&cfg);
+    vib_error err = {0};
+    vib_damping *d = vib_damping_create(&cfg, 51200, &err);
+    assert_non_null(d);
+    vib_damping_memory_info mi;
+    vib_damping_memory(d, &mi);
+    printf("damping memory at 51.2 kHz, decay_max_s 2: idle %zu B, event %zu B, analysis %zu B "
+           "(+ a plan of %zu points)\n", mi.idle, mi.event, mi.analysis, mi.npad);
+    assert_true(mi.idle <= 1024);
+    assert_int_equal(mi.event, 102400 * 12);
+    assert_int_equal(mi.npad, 262144);
+    assert_int_equal(mi.analysis, (262144 + 2 * 131073 + 2 * 4 * VIB_DAMPING_MAX_PEAKS) * 8);
+    vib_damping_destroy(d);
+}
+
+/* An event whose memory cannot be allocated is dropped and counted, never a
+ * crash; the detector goes on and finds the next one when memory is back.
+ * Without a buffer the event still runs to decay_max_s (one trigger per
+ * decay, not one per sample). */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    double fs = 8000, onsets[] = {1.5, 4.0, 6.5};
+    mode_spec m = {300, 0.01, 1.0, 0.2};
+    size_t n = (size_t)(9 * fs);
+    double *x = synth(fs, n, sigma_40db(1), onsets, 3, &m, 1, 13);
+    vib_damping_config cfg;
+    vib_damping_config_defaults(&cfg);
+    vib_error err = {0};
+    vib_damping *d = vib_damping_create(&cfg, fs, &err);
+    assert_non_null(d);
+    vib_damping_memory_info mi;
+    vib_damping_memory(d, &mi);
+    events e;
+    memset(&e, 0, sizeof e);
+    e.peaks_ok = e.envelope_ok = true;
+    vib_damping_stats st;
+    /* 1: no room for the event's buffer */
+    vib_damping_set_memory_limit(d, 1);
+    size_t t1 = (size_t)(3.5 * fs), t2 = (size_t)(6.0 * fs);
+    vib_damping_push(d, x, t1, 1, keep, &e);
+    vib_damping_stats_get(d, &st);
+    assert_int_equal(e.n, 0);
+    assert_int_equal(st.triggers, 1);
+    assert_int_equal(st.out_of_memory, 1);
+    assert_int_equal(st.rejected, 1);
+    assert_int_equal(st.abandoned, 0);
+    /* 2: room for the buffer, not for the analysis */
+    vib_damping_set_memory_limit(d, mi.event);
+    vib_damping_push(d, x + t1, t2 - t1, 1, keep, &e);
+    vib_damping_stats_get(d, &st);
+    assert_int_equal(e.n, 0);
+    assert_int_equal(st.triggers, 2);
+    assert_int_equal(st.out_of_memory, 2);
+    assert_int_equal(st.rejected, 2);
+    /* 3: memory back: the third tap is analysed as usual */
+    vib_damping_set_memory_limit(d, 0);
+    vib_damping_push(d, x + t2, n - t2, 1, keep, &e);
+    vib_damping_flush(d, keep, &e);
+    vib_damping_stats_get(d, &st);
+    vib_damping_destroy(d);
+    assert_int_equal(st.triggers, 3);
+    assert_int_equal(st.events, 1);
+    assert_int_equal(e.n, 1);
+    assert_true(fabs((double)e.ev[0].start_sample / fs - 6.5) < 0.01);
+    assert_true(fabs(e.modes[0][0].zeta - m.zeta) <= 0.02 * m.zeta);
+
+    /* 4: a long decay whose storage cannot grow past its first 16384
+     * samples (the event is dropped when it gets there); with memory, the
+     * same record gives its event. */
+    free(x);
+    mode_spec slow = {200, 0.0005, 1.0, 0.7};
+    n = (size_t)(9 * fs);
+    x = synth(fs, n, sigma_40db(1), onsets, 1, &slow, 1, 17);
+    cfg.decay_max_s = 5;
+    for (int limited = 1; limited >= 0; limited--) {
+        d = vib_damping_create(&cfg, fs, &err);
+        assert_non_null(d);
+        vib_damping_memory(d, &mi);
+        assert_int_equal(mi.event, 40000 * 12);
+        if (limited)
+            vib_damping_set_memory_limit(d, 16384 * 12);
+        memset(&e, 0, sizeof e);
+        e.peaks_ok = e.envelope_ok = true;
+        vib_damping_push(d, x, n, 1, keep, &e);
+        vib_damping_flush(d, keep, &e);
+        vib_damping_stats_get(d, &st);
+        vib_damping_destroy(d);
+        if (limited) {
+            assert_int_equal(e.n, 0);
+            assert_true(st.out_of_memory >= 1);
+            assert_int_equal(st.out_of_memory, st.triggers);
+        } else {
+            assert_int_equal(st.out_of_memory, 0);
+            assert_int_equal(e.n, 1);
+            assert_true(e.ev[0].nsignal > 16384);
+            assert_true(fabs(e.modes[0][0].zeta - slow.zeta) <= 0.05 * slow.zeta);
+        }
+    }
+    vib_damping_config_defaults(&cfg);
+
+    /* A tone switched on and left on, without memory: one trigger (its
+     * level becomes the normal after decay_max_s), a gap in a bufferless
+     * event is not counted twice. */
+    free(x);
+    n = (size_t)(10 * fs);
+    x = synth(fs, n, 0.005, NULL, 0, NULL, 0, 5);
+    for (size_t i = (size_t)(2 * fs); i < n; i++)
+        x[i] += sin(2 * M_PI * 120 * (double)i / fs);
+    d = vib_damping_create(&cfg, fs, &err);
+    assert_non_null(d);
+    vib_damping_set_memory_limit(d, 1);
+    vib_damping_push(d, x, n, 1, keep, &e);
+    vib_damping_stats_get(d, &st);
+    assert_true(st.triggers >= 1 && st.triggers <= 2);
+    assert_int_equal(st.out_of_memory, st.triggers);
+    assert_int_equal(st.rejected, st.triggers);
+    vib_damping_destroy(d);
+    d = vib_damping_create(&cfg, fs, &err);
+    vib_damping_set_memory_limit(d, 1);
+    vib_damping_push(d, x, (size_t)(2.5 * fs), 1, keep, &e);
+    vib_damping_gap(d, 10);
+    vib_damping_stats_get(d, &st);
+    assert_int_equal(st.triggers, 1);
+    assert_int_equal(st.rejected, 1);
+    assert_int_equal(st.abandoned, 0);
+    vib_damping_destroy(d);
+    free(x);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -586,6 +763,9 @@ int main(void)
         cmocka_unit_test(test_half_power),
         cmocka_unit_test(test_config_errors),
         cmocka_unit_test(test_bandpass),
+        cmocka_unit_test(test_chunking),
+        cmocka_unit_test(test_memory),
+        cmocka_unit_test(test_out_of_memory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

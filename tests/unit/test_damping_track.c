@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <math.h>
+#include <malloc.h>
 
 #include <cmocka.h>
 #include <zmq.h>
@@ -123,7 +124,8 @@ static void test_empty(void **state)
                            "\"stats\":{\"events\":0,\"triggers\":0,\"rejected\":0,\"abandoned\":0,"
                            "\"modes_found\":0,\"modes_reported\":0,\"modes_few_cycles\":0,"
                            "\"modes_not_decaying\":0,\"modes_low_r2\":0,\"published\":0,"
-                           "\"kept\":0,\"encode_errors\":0,\"signal_cut\":0},\"signal\":null}");
+                           "\"kept\":0,\"encode_errors\":0,\"signal_cut\":0,\"out_of_memory\":0},"
+                           "\"signal\":null}");
     free(s);
     json_decref(j);
     j = vibd_damping_track_json(t, false);
@@ -417,13 +419,72 @@ static void test_gap_abandons(void **state)
     vibd_damping_track_destroy(t);
 }
 
+/* Between events a track holds at most 256 KiB (heap in use, glibc's
+ * mallinfo2; not under ASan, whose allocator it does not see): 51.2 kHz,
+ * decay_max_s 2, before and after a decay with its signal kept, and with the
+ * ring of 16 events full. */
+static void test_memory_between_events(void **state)
+{
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__) || !defined(__GLIBC__)
+    skip();
+#else
+    const double fs = 51200;
+    size_t n0 = (size_t)(3 * fs), nd = (size_t)(1.5 * fs), n = 2 * n0 + nd;
+    double *x = malloc(n * sizeof *x);
+    assert_non_null(x);
+    for (size_t i = 0; i < n; i++) {
+        x[i] = 0.01 * gauss();
+        if (i >= n0 && i < n0 + nd) {
+            double t = (double)(i - n0) / fs, wn = 2 * M_PI * 700;
+            x[i] += exp(-0.01 * wn * t) * cos(wn * t);
+        }
+    }
+    vib_damping_config c;
+    vib_damping_config_defaults(&c);
+    vib_error err = {0};
+    struct mallinfo2 m0 = mallinfo2();
+    vibd_damping_track *t = vibd_damping_track_create("mem", &c, fs, &err);
+    assert_non_null(t);
+    struct mallinfo2 m1 = mallinfo2();
+    for (size_t i = 0; i < n; i += 1024)
+        vibd_damping_track_push(t, x + i, n - i < 1024 ? n - i : 1024, 1, 0, NULL);
+    struct mallinfo2 m2 = mallinfo2();
+    size_t idle = (m1.uordblks + m1.hblkhd) - (m0.uordblks + m0.hblkhd);
+    size_t after = (m2.uordblks + m2.hblkhd) - (m0.uordblks + m0.hblkhd);
+    json_t *j = vibd_damping_track_json(t, true);
+    assert_int_equal(stat_of(j, "events"), 1);
+    json_t *sig = json_object_get(j, "signal");
+    assert_true(json_integer_value(json_object_get(sig, "n")) > 0);
+    assert_true(json_array_size(json_object_get(sig, "samples")) > 0);
+    json_decref(j);
+    /* 16 more: the ring full */
+    for (int k = 0; k < 16; k++)
+        for (size_t i = n0; i < n; i += 1024)
+            vibd_damping_track_push(t, x + i, n - i < 1024 ? n - i : 1024, 1, 0, NULL);
+    struct mallinfo2 m3 = mallinfo2();
+    size_t full = (m3.uordblks + m3.hblkhd) - (m0.uordblks + m0.hblkhd);
+    j = vibd_damping_track_json(t, false);
+    assert_int_equal(stat_of(j, "events"), 17);
+    assert_int_equal(json_array_size(json_object_get(j, "events")), 16);
+    json_decref(j);
+    printf("  track memory (51.2 kHz, 2 s): %zu bytes after create, %zu after a decay, %zu "
+           "after 17\n", idle, after, full);
+    assert_true(idle <= 256 * 1024);
+    assert_true(after <= 256 * 1024);
+    assert_true(full <= 256 * 1024);
+    vibd_damping_track_destroy(t);
+    free(x);
+#endif
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_errors),           cmocka_unit_test(test_empty),
         cmocka_unit_test(test_noise_alone),      cmocka_unit_test(test_one_decay_published),
         cmocka_unit_test(test_ring),             cmocka_unit_test(test_decimated_signal),
-        cmocka_unit_test(test_gap_abandons),
+        cmocka_unit_test(test_gap_abandons),     cmocka_unit_test(test_memory_between_events),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
