@@ -148,14 +148,34 @@ static void feed(vibd_ingest_handler *hd, vibd_channel *ch, size_t ci, const voi
     }
 }
 
-/* The channel a message's name i goes to, with the scale and unit to use. */
+/* vibd_channels_find(r, name), searching from *at round the registry and
+ * leaving *at just past the channel found.  Names are unique in the
+ * registry, so this finds the channel find finds; a message naming its
+ * channels in the order they were made (as every producer does after its
+ * first message) finds each at the first try, instead of comparing the name
+ * with every channel made before it. */
+static vibd_channel *find_from(const vibd_channels *r, const char *name, size_t *at)
+{
+    size_t n = vibd_channels_count(r);
+    for (size_t k = 0, i = *at < n ? *at : 0; k < n; k++, i = i + 1 < n ? i + 1 : 0) {
+        vibd_channel *ch = vibd_channels_at(r, i);
+        if (!strcmp(ch->name, name)) {
+            *at = i + 1;
+            return ch;
+        }
+    }
+    return NULL;
+}
+
+/* The channel a message's name i goes to, with the scale and unit to use.
+ * *at: where to look first (find_from). */
 static vibd_channel *target(vibd_ingest_handler *hd, size_t i, const vibd_sink *sink,
-                            vib_error *err)
+                            size_t *at, vib_error *err)
 {
     const char *name = hd->h.channels[i];
     hd->scale[i] = 1.0;
     hd->unit[i] = hd->h.unit;
-    vibd_channel *ch = vibd_channels_find(sink->channels, name);
+    vibd_channel *ch = find_from(sink->channels, name, at);
     if (ch && ch->configured && hd->owned && !strcmp(ch->source, hd->who)) {
         const vibd_channel_config *cc = vibd_config_channel(sink->cfg, name);
         if (cc) {
@@ -168,14 +188,20 @@ static vibd_channel *target(vibd_ingest_handler *hd, size_t i, const vibd_sink *
      * a channel created for a zmq source is fed by it alone, and a zmq source
      * takes no channel created for another.  (Ingest and replays share the
      * others, as before zmq sources.) */
-    const vibd_source_config *maker = ch ? vibd_config_source(sink->cfg, ch->source) : NULL;
-    if (ch && !ch->configured && strcmp(ch->source, hd->who) &&
-        (hd->owned || (maker && maker->type == VIBD_SOURCE_ZMQ))) {
-        vib_fail(err, VIB_EINVAL, "channel %s was created for %s%s: %s%s may not feed it",
-                 name, strcmp(ch->source, "ingest") ? "source " : "", ch->source,
-                 hd->owned ? "source " : "", hd->who);
-        return NULL;
+    if (ch && !ch->configured && strcmp(ch->source, hd->who)) {
+        const vibd_source_config *maker = hd->owned ? NULL : vibd_config_source(sink->cfg, ch->source);
+        if (hd->owned || (maker && maker->type == VIBD_SOURCE_ZMQ)) {
+            vib_fail(err, VIB_EINVAL, "channel %s was created for %s%s: %s%s may not feed it",
+                     name, strcmp(ch->source, "ingest") ? "source " : "", ch->source,
+                     hd->owned ? "source " : "", hd->who);
+            return NULL;
+        }
     }
+    /* An existing channel not bound to a configured source is the one
+     * vibd_channels_for_stream gives (without looking it up again); it
+     * makes the missing ones and refuses the configured ones. */
+    if (ch && !ch->configured)
+        return ch;
     return vibd_channels_for_stream(sink->channels, name, hd->who, sink->cfg, err);
 }
 
@@ -194,8 +220,9 @@ void vibd_ingest_handle(vibd_ingest_handler *hd, vibd_source *s, zmq_msg_t *hdr,
         return;
     }
     /* Every channel first: a message is taken whole or refused whole. */
+    size_t at = 0;
     for (size_t i = 0; i < h->nchannels; i++) {
-        hd->targets[i] = target(hd, i, sink, &err);
+        hd->targets[i] = target(hd, i, sink, &at, &err);
         if (!hd->targets[i]) {
             uint64_t lost = (uint64_t)frames * h->nchannels;
             s->acct.samples_in += lost;

@@ -11,6 +11,10 @@
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
+#include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "diag_verdict.h"
 
@@ -48,21 +52,67 @@ static bool local_max(const vib_alias_setup *s, const double *power, size_t j, d
 /* A line's power with NaN, Inf and negative values as 0. */
 static inline double clean(double p) { return p > 0 && p <= DBL_MAX ? p : 0; }
 
+/* The sum and the largest of clean(p[0..count-1]), in eight running sums:
+ * one sum would be a chain of dependent additions as long as the spectrum.
+ * p[i] goes to lane i % 8 and the lanes are added pairwise at the end, so
+ * every build (SSE2 or plain C) gives the same result.  The largest value
+ * does not depend on the order. */
+static void sum_max8(const double *p, size_t count, double *sum, double *max)
+{
+    double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0}, lmax[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    size_t i = 0;
+#ifdef __SSE2__
+    const __m128d zero = _mm_setzero_pd(), big = _mm_set1_pd(DBL_MAX);
+    __m128d t0 = zero, t1 = zero, t2 = zero, t3 = zero, m0 = zero, m1 = zero, m2 = zero,
+            m3 = zero;
+#define SUM_STEP(off, t, m)                                                                  \
+    do {                                                                                  \
+        __m128d v = _mm_loadu_pd(p + i + (off));                                          \
+        /* NaN, Inf and values <= 0 as 0 */                                               \
+        v = _mm_and_pd(v, _mm_and_pd(_mm_cmpgt_pd(v, zero), _mm_cmple_pd(v, big)));        \
+        t = _mm_add_pd(t, v);                                                             \
+        m = _mm_max_pd(v, m);   /* v > m ? v : m */                                       \
+    } while (0)
+    for (; i + 8 <= count; i += 8) {
+        SUM_STEP(0, t0, m0);
+        SUM_STEP(2, t1, m1);
+        SUM_STEP(4, t2, m2);
+        SUM_STEP(6, t3, m3);
+    }
+#undef SUM_STEP
+    _mm_storeu_pd(lane, t0);
+    _mm_storeu_pd(lane + 2, t1);
+    _mm_storeu_pd(lane + 4, t2);
+    _mm_storeu_pd(lane + 6, t3);
+    _mm_storeu_pd(lmax, m0);
+    _mm_storeu_pd(lmax + 2, m1);
+    _mm_storeu_pd(lmax + 4, m2);
+    _mm_storeu_pd(lmax + 6, m3);
+#endif
+    for (; i < count; i++) {
+        double v = clean(p[i]);
+        lane[i % 8] += v;
+        lmax[i % 8] = v > lmax[i % 8] ? v : lmax[i % 8];
+    }
+    *sum = ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+    double m = 0;
+    for (int k = 0; k < 8; k++)
+        m = lmax[k] > m ? lmax[k] : m;
+    *max = m;
+}
+
 void vib_power_summarise(const vib_alias_setup *s, const double *power, vib_power_summary *out)
 {
     /* Below the top band: sums only (the hot loop, branch-free). */
-    double total = 0, max = 0;
-    for (size_t j = 1; j < s->edge_line; j++) {
-        double p = clean(power[j]);
-        total += p;
-        max = p > max ? p : max;
-    }
-    /* The top band: sums and its largest local maximum. */
+    double total, max;
+    sum_max8(power + 1, s->edge_line - 1, &total, &max);
+    /* The top band: sums and its largest local maximum.  Only the last line
+     * can be Nyquist's (n even): the others need no weight. */
     double edge = 0, edge_peak = 0;
-    size_t edge_line = 0;
+    size_t edge_line = 0, last = s->lines - 1;
     double prev = pw(s, power, s->edge_line - 1), cur = pw(s, power, s->edge_line);
-    for (size_t j = s->edge_line; j < s->lines; j++) {
-        double next = j + 1 < s->lines ? pw(s, power, j + 1) : 0;
+    for (size_t j = s->edge_line; j <= last; j++) {
+        double next = j + 1 < last ? clean(power[j + 1]) : j + 1 == last ? pw(s, power, last) : 0;
         edge += cur;
         max = cur > max ? cur : max;
         if (cur > edge_peak && cur >= prev && cur >= next) {

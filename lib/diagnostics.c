@@ -2,7 +2,9 @@
  * verdict of each result, their configuration and JSON form
  * (docs/diagnostics.md).  Everything that depends only on the window, n and
  * fs is computed at create; evaluating is one pass over the lines plus one
- * over the last block, with no allocation. */
+ * over the last block (both summed in eight lanes, SSE2 where there is), and
+ * the leakage rule's noise floor compares each peak with at most 255 lines
+ * instead of sorting them; no allocation, and no text unless a rule fires. */
 #include "diagnostics.h"
 
 #include <math.h>
@@ -86,7 +88,7 @@ struct vib_diagnoser {
     vib_alias_setup alias;
     vib_leak_model leak;
     vib_leak_history history;
-    double *scratch;               /* for the median line power */
+    double *scratch;               /* the lines of the noise floor (noise_lines) */
 };
 
 vib_diagnoser *vib_diagnoser_create(const vib_diag_config *cfg, const double *w, size_t n,
@@ -138,42 +140,11 @@ void vib_diagnoser_destroy(vib_diagnoser *d)
     free(d);
 }
 
-/* The k-th smallest of a[0..m-1] (Hoare's selection; reorders a). O(m) on average. */
-static double select_kth(double *a, size_t m, size_t k)
-{
-    size_t lo = 0, hi = m - 1;
-    while (lo < hi) {
-        double pivot = a[lo + (hi - lo) / 2];
-        size_t i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < pivot)
-                i++;
-            while (a[j] > pivot)
-                j--;
-            if (i <= j) {
-                double t = a[i];
-                a[i] = a[j];
-                a[j] = t;
-                i++;
-                if (j == 0)
-                    break;
-                j--;
-            }
-        }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
-    }
-    return a[k];
-}
-
-/* The median power of the lines 1..lines-1 (non-finite as 0), estimated from
- * at most MEDIAN_LINES of them spread evenly: a noise-floor level, cheap. */
+/* The lines 1..lines-1 (non-finite as 0) whose median is the noise floor of
+ * the leakage rule: at most MEDIAN_LINES of them spread evenly (cheap), into
+ * d->scratch; returns how many. */
 #define MEDIAN_LINES 255
-static double median_line(vib_diagnoser *d, const double *power)
+static size_t noise_lines(vib_diagnoser *d, const double *power)
 {
     size_t lines = d->lines - 1;
     if (lines == 0)
@@ -183,7 +154,7 @@ static double median_line(vib_diagnoser *d, const double *power)
         double p = power[j];
         d->scratch[m++] = isfinite(p) && p > 0 ? p : 0;
     }
-    return select_kth(d->scratch, m, (m - 1) / 2);
+    return m;
 }
 
 static void gaps_evaluate(const vib_diag_config *cfg, const vib_diag_input *in, vib_gap_diag *g)
@@ -234,8 +205,9 @@ void vib_diagnoser_evaluate(vib_diagnoser *d, const vib_diag_input *in, vib_diag
         leak_in.power = NULL;
         leak_in.npeaks = 0;
     }
-    double floor_p = spectrum_ok && leak_in.npeaks ? median_line(d, in->power) : 0;
-    vib_leak_evaluate(&d->leak, &d->cfg, &leak_in, floor_p, &d->history, &out->leakage);
+    size_t nnoise = spectrum_ok && leak_in.npeaks ? noise_lines(d, in->power) : 0;
+    vib_leak_evaluate(&d->leak, &d->cfg, &leak_in, d->scratch, nnoise, &d->history,
+                      &out->leakage);
     gaps_evaluate(&d->cfg, in, &out->gaps);
 }
 

@@ -1,6 +1,8 @@
 #include "ingest_msg.h"
 
+#include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "msg_json.h"
@@ -165,8 +167,343 @@ static int parse_optional(json_t *hdr, vib_ingest_header *h, vib_error *err)
     return VIB_OK;
 }
 
+/* ---- the fast path ---------------------------------------------------------
+ *
+ * A single pass over the bytes for the headers producers send: the known keys
+ * only, strings without escapes, numbers as JSON writes them.  It accepts
+ * only what the jansson path (vib_ingest_header_parse_json) accepts, with the
+ * same result, byte for byte; anything else (an unknown key, an escape, a
+ * value out of range, bad JSON, ...) makes it give up, and the jansson path
+ * parses the header again and says what is wrong, as it always did.  So
+ * every error message comes from one place. */
+
+typedef struct {
+    const unsigned char *p, *end;
+} fast_in;
+
+static void fast_ws(fast_in *in)
+{
+    while (in->p < in->end && (*in->p == ' ' || *in->p == '\t' || *in->p == '\n' || *in->p == '\r'))
+        in->p++;
+}
+
+/* Length of the valid UTF-8 sequence at s (as jansson checks it: no
+ * overlongs, no surrogates, <= U+10FFFF), 0 if none. */
+static size_t fast_utf8(const unsigned char *s, const unsigned char *end)
+{
+    unsigned char c = s[0], lo = 0x80, hi = 0xBF;
+    size_t n;
+    if (c >= 0xC2 && c <= 0xDF)
+        n = 2;
+    else if (c >= 0xE0 && c <= 0xEF) {
+        n = 3;
+        if (c == 0xE0) lo = 0xA0;
+        if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+        n = 4;
+        if (c == 0xF0) lo = 0x90;
+        if (c == 0xF4) hi = 0x8F;
+    } else
+        return 0;
+    if ((size_t)(end - s) < n || s[1] < lo || s[1] > hi)
+        return 0;
+    for (size_t i = 2; i < n; i++)
+        if (s[i] < 0x80 || s[i] > 0xBF)
+            return 0;
+    return n;
+}
+
+/* A string without escapes: *s, *len its bytes (between the quotes).
+ * *plain: printable ASCII only (0x20..0x7E).  false: not such a string. */
+static bool fast_string(fast_in *in, const unsigned char **s, size_t *len, bool *plain)
+{
+    if (in->p >= in->end || *in->p != '"')
+        return false;
+    const unsigned char *q = ++in->p;
+    bool ascii = true;
+    for (;;) {
+        if (q >= in->end)
+            return false;
+        unsigned char c = *q;
+        if (c == '"')
+            break;
+        if (c == '\\' || c < 0x20)
+            return false;   /* escapes and control characters: the jansson path */
+        if (c >= 0x80) {
+            size_t n = fast_utf8(q, in->end);
+            if (!n)
+                return false;
+            q += n;
+            ascii = false;
+            continue;
+        }
+        ascii &= c != 0x7F;
+        q++;
+    }
+    *s = in->p;
+    *len = (size_t)(q - in->p);
+    *plain = ascii;
+    in->p = q + 1;
+    return true;
+}
+
+/* A JSON number (jansson's grammar: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?).
+ * *is_int: no fraction, no exponent; then *ival holds it (at most 18
+ * digits, else false: jansson's range checks are its own).  *dval: the
+ * value as jansson gives it (json_number_value). */
+static bool fast_number(fast_in *in, bool *is_int, long long *ival, double *dval)
+{
+    const unsigned char *start = in->p, *q = in->p, *end = in->end;
+    bool neg = false;
+    if (q < end && *q == '-')
+        neg = true, q++;
+    if (q >= end || *q < '0' || *q > '9')
+        return false;
+    const unsigned char *digits = q;
+    if (*q == '0') {
+        q++;
+        if (q < end && *q >= '0' && *q <= '9')
+            return false;   /* a leading zero */
+    } else
+        while (q < end && *q >= '0' && *q <= '9')
+            q++;
+    size_t ndigits = (size_t)(q - digits);
+    bool frac = false, exp = false;
+    if (q < end && *q == '.') {
+        q++;
+        if (q >= end || *q < '0' || *q > '9')
+            return false;
+        while (q < end && *q >= '0' && *q <= '9')
+            q++;
+        frac = true;
+    }
+    if (q < end && (*q == 'e' || *q == 'E')) {
+        q++;
+        if (q < end && (*q == '+' || *q == '-'))
+            q++;
+        if (q >= end || *q < '0' || *q > '9')
+            return false;
+        while (q < end && *q >= '0' && *q <= '9')
+            q++;
+        exp = true;
+    }
+    in->p = q;
+    if (!frac && !exp) {
+        if (ndigits > 18)
+            return false;
+        long long v = 0;
+        for (const unsigned char *d = digits; d < q; d++)
+            v = v * 10 + (*d - '0');
+        *is_int = true;
+        *ival = neg ? -v : v;
+        *dval = (double)*ival;
+        return true;
+    }
+    /* strtod as jansson calls it (which also turns '.' into the locale's
+     * decimal point first): here, if strtod stops early (a locale without
+     * '.'), or overflows, the jansson path decides. */
+    char buf[64];
+    size_t n = (size_t)(q - start);
+    if (n >= sizeof buf)
+        return false;
+    memcpy(buf, start, n);
+    buf[n] = '\0';
+    char *stop;
+    double v = strtod(buf, &stop);
+    if (stop != buf + n || isinf(v))
+        return false;
+    *is_int = false;
+    *dval = v;
+    return true;
+}
+
+static bool fast_name_ok(const unsigned char *s, size_t len)
+{
+    if (len == 0 || len > VIB_CHANNEL_NAME_MAX)
+        return false;
+    for (size_t i = 0; i < len; i++)
+        if (s[i] < 0x21 || s[i] > 0x7E || s[i] == '/')
+            return false;
+    return true;
+}
+
+enum { K_CHANNEL, K_CHANNELS, K_FS, K_FORMAT, K_SCALE, K_UNIT, K_SEQ, K_T0, K_COUNT };
+
+static int fast_key(const unsigned char *s, size_t len)
+{
+    static const char *const keys[K_COUNT] = {"channel", "channels", "fs", "format",
+                                              "scale", "unit", "seq", "t0"};
+    for (int k = 0; k < K_COUNT; k++)
+        if (strlen(keys[k]) == len && memcmp(keys[k], s, len) == 0)
+            return k;
+    return -1;
+}
+
+/* The channel names: an array of 1..VIB_INGEST_MAX_CHANNELS valid names,
+ * no two alike (a hash table of the names seen). */
+static bool fast_channels(fast_in *in, vib_ingest_header *h)
+{
+    if (in->p >= in->end || *in->p != '[')
+        return false;
+    in->p++;
+    unsigned char slot[2 * VIB_INGEST_MAX_CHANNELS];   /* index + 1; 0: empty */
+    memset(slot, 0, sizeof slot);
+    size_t n = 0, lens[VIB_INGEST_MAX_CHANNELS];
+    for (;;) {
+        fast_ws(in);
+        const unsigned char *s;
+        size_t len;
+        bool plain;
+        if (n == VIB_INGEST_MAX_CHANNELS || !fast_string(in, &s, &len, &plain) || !plain ||
+            !fast_name_ok(s, len))
+            return false;
+        uint32_t hash = 2166136261u;   /* FNV-1a */
+        for (size_t i = 0; i < len; i++)
+            hash = (hash ^ s[i]) * 16777619u;
+        size_t at = hash % (2 * VIB_INGEST_MAX_CHANNELS);
+        while (slot[at]) {
+            size_t o = slot[at] - 1u;
+            if (lens[o] == len && memcmp(h->channels[o], s, len) == 0)
+                return false;   /* a repeat */
+            at = (at + 1) % (2 * VIB_INGEST_MAX_CHANNELS);
+        }
+        slot[at] = (unsigned char)(n + 1);
+        memcpy(h->channels[n], s, len);
+        h->channels[n][len] = '\0';
+        lens[n++] = len;
+        fast_ws(in);
+        if (in->p >= in->end)
+            return false;
+        if (*in->p == ']') {
+            in->p++;
+            break;
+        }
+        if (*in->p != ',')
+            return false;
+        in->p++;
+    }
+    h->nchannels = n;
+    return true;
+}
+
+static bool fast_parse(const void *json, size_t len, vib_ingest_header *h)
+{
+    if (len == 0 || len > VIB_INGEST_HEADER_MAX)
+        return false;
+    fast_in in = {json, (const unsigned char *)json + len};
+    bool seen[K_COUNT] = {false};
+    fast_ws(&in);
+    if (in.p >= in.end || *in.p != '{')
+        return false;
+    in.p++;
+    fast_ws(&in);
+    if (in.p < in.end && *in.p == '}')
+        return false;   /* {}: the jansson path names what is missing */
+    h->scale = 1.0;
+    for (;;) {
+        const unsigned char *s;
+        size_t slen;
+        bool plain;
+        fast_ws(&in);
+        if (!fast_string(&in, &s, &slen, &plain))
+            return false;
+        int k = fast_key(s, slen);
+        if (k < 0 || seen[k])
+            return false;   /* unknown keys (and their duplicates): the jansson path */
+        seen[k] = true;
+        fast_ws(&in);
+        if (in.p >= in.end || *in.p != ':')
+            return false;
+        in.p++;
+        fast_ws(&in);
+        bool is_int;
+        long long iv;
+        double dv;
+        switch (k) {
+        case K_CHANNEL:
+            if (!fast_string(&in, &s, &slen, &plain) || !plain || !fast_name_ok(s, slen))
+                return false;
+            memcpy(h->channels[0], s, slen);
+            h->channels[0][slen] = '\0';
+            h->nchannels = 1;
+            break;
+        case K_CHANNELS:
+            if (!fast_channels(&in, h))
+                return false;
+            break;
+        case K_FS:
+            if (!fast_number(&in, &is_int, &iv, &dv) || !(dv > 0) || !isfinite(dv) ||
+                dv > VIB_INGEST_FS_MAX)
+                return false;
+            h->fs = dv;
+            break;
+        case K_FORMAT: {
+            if (!fast_string(&in, &s, &slen, &plain))
+                return false;
+            size_t f = 0, nf = sizeof format_names / sizeof format_names[0];
+            while (f < nf && !(strlen(format_names[f]) == slen && !memcmp(format_names[f], s, slen)))
+                f++;
+            if (f == nf)
+                return false;
+            h->format = (vib_sample_format)f;
+            break;
+        }
+        case K_SCALE:
+            if (!fast_number(&in, &is_int, &iv, &dv) || dv == 0 || !isfinite(dv))
+                return false;
+            h->scale = dv;
+            break;
+        case K_UNIT:
+            /* Any valid UTF-8 but no control characters (0x7F included). */
+            if (!fast_string(&in, &s, &slen, &plain) || slen > VIB_UNIT_MAX)
+                return false;
+            for (size_t i = 0; i < slen; i++)
+                if (s[i] == 0x7F)
+                    return false;
+            memcpy(h->unit, s, slen);
+            h->unit[slen] = '\0';
+            break;
+        case K_SEQ:
+            if (!fast_number(&in, &is_int, &iv, &dv) || !is_int || iv < 0)
+                return false;
+            h->seq = (uint64_t)iv;
+            h->has_seq = true;
+            break;
+        default:   /* K_T0 */
+            if (!fast_number(&in, &is_int, &iv, &dv))
+                return false;
+            h->t0 = dv;
+            h->has_t0 = true;
+            break;
+        }
+        fast_ws(&in);
+        if (in.p >= in.end)
+            return false;
+        if (*in.p == '}') {
+            in.p++;
+            break;
+        }
+        if (*in.p != ',')
+            return false;
+        in.p++;
+    }
+    fast_ws(&in);
+    /* Exactly one of channel/channels, and fs and format. */
+    return in.p == in.end && seen[K_CHANNEL] != seen[K_CHANNELS] && seen[K_FS] &&
+           seen[K_FORMAT];
+}
+
 int vib_ingest_header_parse(const void *json, size_t len, vib_ingest_header *out,
                             vib_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (fast_parse(json, len, out))
+        return VIB_OK;
+    return vib_ingest_header_parse_json(json, len, out, err);
+}
+
+int vib_ingest_header_parse_json(const void *json, size_t len, vib_ingest_header *out,
+                                 vib_error *err)
 {
     json_t *hdr;
     memset(out, 0, sizeof *out);
@@ -210,32 +547,67 @@ static uint32_t le32(const unsigned char *p)
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-static double decode(vib_sample_format f, const unsigned char *p)
+/* One loop per format, so that the format is not decided per sample; each
+ * sample decoded as above (by arithmetic, which compilers turn into a plain
+ * load on little-endian hosts), times scale, and the non-finite ones
+ * counted on the way. */
+static size_t convert_f32(const unsigned char *p, size_t stride, size_t count, double scale,
+                          double *out)
 {
-    switch (f) {
-    case VIB_SAMPLE_F32LE: {
+    size_t bad = 0;
+    for (size_t i = 0; i < count; i++, p += stride) {
         uint32_t u = le32(p);
         float x;
         memcpy(&x, &u, sizeof x);
-        return x;
+        double v = (double)x * scale;
+        out[i] = v;
+        bad += !(fabs(v) <= DBL_MAX);   /* NaN or infinite */
     }
-    case VIB_SAMPLE_F64LE: {
+    return bad;
+}
+
+static size_t convert_f64(const unsigned char *p, size_t stride, size_t count, double scale,
+                          double *out)
+{
+    size_t bad = 0;
+    for (size_t i = 0; i < count; i++, p += stride) {
         uint64_t u = (uint64_t)le32(p) | (uint64_t)le32(p + 4) << 32;
         double x;
         memcpy(&x, &u, sizeof x);
-        return x;
+        double v = x * scale;
+        out[i] = v;
+        bad += !(fabs(v) <= DBL_MAX);
     }
-    case VIB_SAMPLE_I16LE: {
-        /* Two's complement by arithmetic: converting an out-of-range value
-         * to a signed type is implementation-defined. */
+    return bad;
+}
+
+static size_t convert_i16(const unsigned char *p, size_t stride, size_t count, double scale,
+                          double *out)
+{
+    size_t bad = 0;
+    for (size_t i = 0; i < count; i++, p += stride) {
+        /* Two's complement by arithmetic (converting an out-of-range value
+         * to a signed type is implementation-defined), without a branch
+         * (signals change sign all the time). */
         int32_t u = p[0] | p[1] << 8;
-        return u >= 0x8000 ? u - 0x10000 : u;
+        double v = (double)((u ^ 0x8000) - 0x8000) * scale;
+        out[i] = v;
+        bad += !(fabs(v) <= DBL_MAX);   /* overflow by scale */
     }
-    default: {
+    return bad;
+}
+
+static size_t convert_i32(const unsigned char *p, size_t stride, size_t count, double scale,
+                          double *out)
+{
+    size_t bad = 0;
+    for (size_t i = 0; i < count; i++, p += stride) {
         int64_t u = le32(p);
-        return (double)(u >= 0x80000000 ? u - 0x100000000 : u);
+        double v = (double)((u ^ 0x80000000) - 0x80000000) * scale;
+        out[i] = v;
+        bad += !(fabs(v) <= DBL_MAX);
     }
-    }
+    return bad;
 }
 
 int vib_ingest_convert(const vib_ingest_header *h, const void *payload, size_t payload_len,
@@ -256,10 +628,12 @@ int vib_ingest_convert(const vib_ingest_header *h, const void *payload, size_t p
                         first, first, count, frames);
     size_t size = format_sizes[h->format], stride = size * h->nchannels;
     const unsigned char *p = (const unsigned char *)payload + first * stride + channel * size;
-    size_t bad = 0;
-    for (size_t i = 0; i < count; i++, p += stride) {
-        out[i] = decode(h->format, p) * h->scale;
-        bad += !isfinite(out[i]);
+    size_t bad;
+    switch (h->format) {
+    case VIB_SAMPLE_F32LE: bad = convert_f32(p, stride, count, h->scale, out); break;
+    case VIB_SAMPLE_F64LE: bad = convert_f64(p, stride, count, h->scale, out); break;
+    case VIB_SAMPLE_I16LE: bad = convert_i16(p, stride, count, h->scale, out); break;
+    default: bad = convert_i32(p, stride, count, h->scale, out); break;
     }
     if (nonfinite)
         *nonfinite = bad;

@@ -8,8 +8,9 @@
  * (default 1), unit (default ""), seq, t0.  Unknown keys are ignored (newer
  * producers); a known key of the wrong type or value is an error naming it.
  * Every field, limit and error is in docs/protocol.md.  Parsing allocates
- * only jansson's tree of the (bounded) header; conversion writes into the
- * caller's buffer, one channel at a time, any host byte order.
+ * nothing for the usual headers (a single pass) and only jansson's tree of
+ * the (bounded) header otherwise; conversion writes into the caller's
+ * buffer, one channel at a time, any host byte order.
  */
 #ifndef VIB_INGEST_MSG_H
 #define VIB_INGEST_MSG_H
@@ -49,9 +50,18 @@ typedef struct {
 /* The message must have exactly 2 frames. */
 int vib_ingest_frames_check(size_t nframes, vib_error *err);
 
-/* Parses the header frame json[0..len-1] (any bytes). */
+/* Parses the header frame json[0..len-1] (any bytes).  A single pass over
+ * the bytes takes the headers producers send (the known keys, strings
+ * without escapes); any other header, and every bad one, goes to the
+ * jansson parser below, which gives the same result for what the fast pass
+ * takes, and every error. */
 int vib_ingest_header_parse(const void *json, size_t len, vib_ingest_header *out,
                             vib_error *err);
+
+/* The same through jansson's tree alone: the reference the fast pass is
+ * tested against (tests/unit/test_ingest_msg.c, tests/fuzz/fuzz_ingest.c). */
+int vib_ingest_header_parse_json(const void *json, size_t len, vib_ingest_header *out,
+                                 vib_error *err);
 
 /* Checks the payload length against the header: nonzero, at most
  * VIB_INGEST_PAYLOAD_MAX, a whole number of frames (one sample per channel).

@@ -16,6 +16,9 @@
 #include <math.h>
 #include <stdbool.h>
 #include <stdlib.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "diag_verdict.h"
 #include "dft.h"
@@ -172,6 +175,45 @@ size_t vib_leak_suggest_n(double bin, size_t n)
     return fabs(periods - round(periods)) <= tol + 1e-9 ? (size_t)best : 0;
 }
 
+/* The sum of squares of x[0..count-1] in eight running sums (one would be
+ * a chain of dependent additions as long as the block): x[i] goes to lane
+ * i % 8, the lanes are added pairwise at the end, so every build (SSE2 or
+ * plain C) gives the same result.  masked: non-finite samples count 0 and
+ * *present counts the others; else every sample is taken as it is. */
+static double sumsq8(const double *x, size_t count, bool masked, double *present)
+{
+    double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0}, lcnt[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    size_t i = 0;
+#ifdef __SSE2__
+    if (!masked) {
+        __m128d s0 = _mm_setzero_pd(), s1 = s0, s2 = s0, s3 = s0;
+        for (; i + 8 <= count; i += 8) {
+            __m128d a = _mm_loadu_pd(x + i), b = _mm_loadu_pd(x + i + 2);
+            __m128d c = _mm_loadu_pd(x + i + 4), d = _mm_loadu_pd(x + i + 6);
+            s0 = _mm_add_pd(s0, _mm_mul_pd(a, a));
+            s1 = _mm_add_pd(s1, _mm_mul_pd(b, b));
+            s2 = _mm_add_pd(s2, _mm_mul_pd(c, c));
+            s3 = _mm_add_pd(s3, _mm_mul_pd(d, d));
+        }
+        _mm_storeu_pd(lane, s0);
+        _mm_storeu_pd(lane + 2, s1);
+        _mm_storeu_pd(lane + 4, s2);
+        _mm_storeu_pd(lane + 6, s3);
+    }
+#endif
+    for (; i < count; i++) {
+        double v = x[i];
+        int ok = !masked || fabs(v) <= DBL_MAX;   /* finite, without a branch */
+        lane[i % 8] += ok ? v * v : 0.0;
+        lcnt[i % 8] += ok ? 1.0 : 0.0;
+    }
+    if (masked)
+        *present = ((lcnt[0] + lcnt[1]) + (lcnt[2] + lcnt[3])) + ((lcnt[4] + lcnt[5]) + (lcnt[6] + lcnt[7]));
+    else
+        *present = (double)count;
+    return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+}
+
 double vib_leak_end_mismatch(const double *x, size_t n)
 {
     if (!x)
@@ -183,17 +225,15 @@ double vib_leak_end_mismatch(const double *x, size_t n)
         hi--;
     if (hi - lo < 2)
         return NAN;
-    double sq = 0;
-    size_t present = 0;
-    for (size_t i = lo; i < hi; i++) {
-        double v = x[i];
-        int ok = fabs(v) <= DBL_MAX;   /* finite, without a branch */
-        sq += ok ? v * v : 0.0;
-        present += (size_t)ok;
-    }
+    /* Every sample taken as it is first: a finite sum means every one was
+     * finite, so it equals the sum over the present ones.  Else (a gap, or
+     * an overflow) the sum again with the non-finite ones left out. */
+    double present, sq = sumsq8(x + lo, hi - lo, false, &present);
+    if (!isfinite(sq))
+        sq = sumsq8(x + lo, hi - lo, true, &present);
     if (!(sq > 0))
         return NAN;
-    return fabs(x[hi - 1] - x[lo]) / sqrt(sq / (double)present);
+    return fabs(x[hi - 1] - x[lo]) / sqrt(sq / present);
 }
 
 /* Power at the two lines around a refined position. */
@@ -230,9 +270,24 @@ static bool history_stable(vib_leak_history *h, double bin, double *mean)
     return hi - lo <= VIB_LEAK_STABLE_BINS;
 }
 
+/* line_power > rel * (the median of noise[0..count-1], the ((count - 1) / 2)-th
+ * smallest), without selecting the median: x -> rel * x is monotonic, so the
+ * k-th smallest of the products is below lp exactly when more than k of them
+ * are (the same products, the same comparisons as rel * median < lp).  A
+ * count of 0 stands for a median of 0. */
+static bool above_floor(double lp, double rel, const double *noise, size_t count)
+{
+    if (count == 0)
+        return lp > rel * 0.0;
+    size_t below = 0;
+    for (size_t i = 0; i < count; i++)
+        below += rel * noise[i] < lp;
+    return below > (count - 1) / 2;
+}
+
 void vib_leak_evaluate(const vib_leak_model *m, const vib_diag_config *cfg,
-                       const vib_diag_input *in, double noise_power, vib_leak_history *hist,
-                       vib_leak_diag *out)
+                       const vib_diag_input *in, const double *noise, size_t nnoise,
+                       vib_leak_history *hist, vib_leak_diag *out)
 {
     vib_verdict_reset(&out->v);
     out->peak_offset_bins = NAN;
@@ -240,11 +295,12 @@ void vib_leak_evaluate(const vib_leak_model *m, const vib_diag_config *cfg,
     out->end_mismatch = vib_leak_end_mismatch(in->block, m->n);
     out->npeaks = 0;
     out->suggest_n = 0;
-    double tone_floor = cfg->leakage_tone_rel * noise_power, top_bin = NAN;
+    double top_bin = NAN;
     for (size_t i = 0; in->peaks && in->power && i < in->npeaks &&
                        out->npeaks < VIB_DIAG_MAX_LEAK_PEAKS; i++) {
         const vib_peak *p = &in->peaks[i];
-        if (!isfinite(p->bin) || !(line_power(in, p->bin) > tone_floor))
+        if (!isfinite(p->bin) ||
+            !above_floor(line_power(in, p->bin), cfg->leakage_tone_rel, noise, nnoise))
             continue;   /* a noise maximum, not a tone */
         if (out->npeaks == 0)
             top_bin = p->bin;

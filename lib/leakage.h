@@ -48,11 +48,14 @@ size_t vib_leak_suggest_n(double bin, size_t n);
  * RMS; NaN when fewer than two are present or the RMS is 0. */
 double vib_leak_end_mismatch(const double *x, size_t n);
 
-/* The leakage verdict: noise_power is the median line power without DC, in
- * the units of in->power (a peak is a tone when its line holds at least
- * cfg->leakage_tone_rel times it). */
+/* The leakage verdict: noise[0..nnoise-1] are the line powers (DC excluded,
+ * non-finite as 0, in the units of in->power) whose median is the noise
+ * floor: a peak is a tone when its line holds more than
+ * cfg->leakage_tone_rel times that median.  The median is not selected (no
+ * sort): each peak's line is compared with the products directly, with the
+ * same result.  nnoise = 0: a floor of 0. */
 void vib_leak_evaluate(const vib_leak_model *m, const vib_diag_config *cfg,
-                       const vib_diag_input *in, double noise_power, vib_leak_history *hist,
-                       vib_leak_diag *out);
+                       const vib_diag_input *in, const double *noise, size_t nnoise,
+                       vib_leak_history *hist, vib_leak_diag *out);
 
 #endif

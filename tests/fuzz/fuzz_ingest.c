@@ -4,7 +4,8 @@
  * bytes of header JSON, then the payload.  The header and payload are copied
  * into buffers of exactly their size, so ASan sees any read past them, and
  * the payload copy starts at an odd address (zmq frames need not be aligned).
- * Invariants checked: a parsed header within every documented limit; payload
+ * Invariants checked: the same result (code, message, header) as the jansson
+ * reference parser; a parsed header within every documented limit; payload
  * checks that agree with the arithmetic; samples equal to an independent
  * little-endian decoding times scale; range errors for samples past the end
  * (including first + count overflowing). */
@@ -93,6 +94,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     vib_ingest_header h;
     int rc = vib_ingest_header_parse(hbuf, hlen, &h, &err);
     FUZZ_CHECK(rc == VIB_OK || (rc < 0 && err.msg[0]), "header rc %d without a message", rc);
+    /* The single pass against the jansson parser, the reference: the same
+     * code, message and header, byte for byte. */
+    vib_ingest_header *ref = malloc(sizeof *ref);
+    FUZZ_CHECK(ref, "out of memory");
+    memset(ref, 0x5A, sizeof *ref);
+    vib_error ref_err = {0};
+    int ref_rc = vib_ingest_header_parse_json(hbuf, hlen, ref, &ref_err);
+    FUZZ_CHECK(ref_rc == rc, "parse %d, jansson %d (%s / %s)", rc, ref_rc, err.msg, ref_err.msg);
+    FUZZ_CHECK(rc != VIB_OK || memcmp(ref, &h, sizeof h) == 0, "header differs from jansson's");
+    FUZZ_CHECK(rc == VIB_OK || strcmp(ref_err.msg, err.msg) == 0, "message '%s', jansson '%s'",
+               err.msg, ref_err.msg);
+    free(ref);
     if (rc == VIB_OK) {
         check_header(&h);
         size_t frames = 12345;

@@ -159,6 +159,22 @@ write("ingest", "bad_values", ingest({"channels": [], "fs": -1, "format": "f32le
 write("ingest", "not_json", ingest(b'{"channel": "x", "fs": 1e400, ', b"\x01\x02", 3))
 write("ingest", "unicode", ingest('{"channel":"x","fs":50,"format":"f64le","unit":"m/s\u00b2"}'.encode(),
                                   struct.pack("<d", 9.81)))
+# The single pass of the header parser (and its hand-over to jansson): the
+# header a producer of 64 channels sends, compact; the same spaced out, with
+# numbers in other spellings; 64 names with a repeat; 65 names.
+NAMES64 = ["c%02d" % c for c in range(64)]
+write("ingest", "fast_64ch", ingest(('{"channels":[%s],"fs":51200,"format":"f32le","unit":"g",'
+                                     '"seq":12345,"t0":1765000000.123456}'
+                                     % ",".join('"%s"' % n for n in NAMES64)).encode(),
+                                    struct.pack("<128f", *range(128))))
+write("ingest", "fast_spaced", ingest(b' {\n "t0" : -0 ,\t"fs":5.12E4,\r\n"format" : "i16le" , '
+                                      b'"channels" : [ "a" , "b" ] , "scale" : -2.5e-3 , '
+                                      b'"unit" : "\xce\xbcm/s\xc2\xb2" , "seq" : 0 } \n',
+                                      struct.pack("<4h", 1, -1, 32767, -32768)))
+write("ingest", "fast_repeat", ingest(('{"channels":[%s,"c07"],"fs":1,"format":"f32le"}'
+                                       % ",".join('"%s"' % n for n in NAMES64[:63])).encode(), b""))
+write("ingest", "fast_65ch", ingest(('{"channels":[%s,"c64"],"fs":1,"format":"f32le"}'
+                                     % ",".join('"%s"' % n for n in NAMES64)).encode(), b""))
 
 # ---- query: one request per file ------------------------------------------------
 REQ = [

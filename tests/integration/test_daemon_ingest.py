@@ -100,6 +100,37 @@ def test_multichannel_interleaved(daemon, tmp_path):
             sum(c["dropped"].values())
 
 
+def test_channel_order_changes_between_messages(daemon):
+    """Each name of a message is looked up from where the previous one was
+    found (daemon/ingest.c): a message naming the channels in another order,
+    with a new one among them, must still feed every channel its own samples."""
+    freqs = {"oa": 496.0, "ob": 1000.0, "oc": 2504.0, "od": 3000.0}   # bins 62, 125, 313, 375
+    x = {c: tone(FS, [f], [0.25], COUNT).astype("<f4")[:, 0] for c, f in freqs.items()}
+    half = COUNT // 2
+    daemon.subscriber()
+    first = ["oa", "ob", "oc"]
+    daemon.push({"channels": first, "fs": FS, "format": "f32le", "seq": 0},
+                np.stack([x[c][:half] for c in first], axis=1).tobytes())
+    second = ["oc", "od", "oa", "ob"]
+    daemon.push({"channels": second, "fs": FS, "format": "f32le", "seq": 1},
+                np.stack([x[c][half:] for c in second], axis=1).tobytes())
+    got = {}
+    while len(got) < 3:
+        s = daemon.subscriber()
+        assert s.poll(10000), f"spectra of {sorted(set(first) - set(got))} missing"
+        f = s.recv_multipart()
+        if f[0].startswith(b"spectrum/"):
+            h = json.loads(f[1])
+            got[h["channel"]] = h
+    for c in first:
+        assert abs(got[c]["peaks"][0]["freq_hz"] - freqs[c]) < got[c]["df"] / 2
+        assert got[c]["peaks"][0]["value"] == pytest.approx(0.25, rel=1e-3)
+        st = daemon.channel_status(c)
+        assert st["samples_in"] == COUNT and st["messages"] == 2 and st["seq_gaps"] == 0
+    st = daemon.channel_status("od")
+    assert st["samples_in"] == COUNT - half and st["messages"] == 1
+
+
 def test_seq_gaps_and_reordering_are_counted(daemon):
     chunk = tone(FS, [100.0], [1.0], 256).astype("<f4").tobytes()
     for seq in (0, 1, 4, 2, 3):       # 4: two lost; 2: backwards; 3: next after 2

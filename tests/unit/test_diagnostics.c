@@ -2,9 +2,11 @@
  * the suggested block length, the gaps verdict, the JSON keys and the config
  * ranges.  Spectra come from the project's own vib_spectrum (the real path),
  * peaks from its peak finder. */
+#include <float.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -12,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "aliasing.h"
 #include "analyzer.h"
 #include "average.h"
 #include "diagnostics.h"
@@ -773,6 +776,127 @@ static void test_through_analyzer(void **state)
     vib_analyzer_destroy(an);
 }
 
+/* The sums of the hot loops run in eight lanes (aliasing.c, leakage.c): they
+ * must agree with a plain long double sum to rounding, for every length
+ * (the lanes' tails), with NaN, Inf, negative and huge values where the
+ * rules say they count 0; and the tone test, which compares each peak's line
+ * with the noise lines instead of selecting their median, must decide as
+ * the median would. */
+static uint64_t lanes_rng = 0x2545F4914F6CDD1Dull;
+static double lanes_uniform(void)
+{
+    lanes_rng ^= lanes_rng << 13, lanes_rng ^= lanes_rng >> 7, lanes_rng ^= lanes_rng << 17;
+    return (double)(lanes_rng >> 11) * 0x1.0p-53;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void test_lane_sums(void **state)
+{
+    (void)state;
+    double *x = malloc(300 * sizeof *x);
+    assert_non_null(x);
+    for (size_t n = 2; n <= 300; n += (n < 40 ? 1 : 37)) {
+        for (int variant = 0; variant < 3; variant++) {
+            for (size_t i = 0; i < n; i++)
+                x[i] = lanes_uniform() - 0.5;
+            if (variant >= 1)
+                x[n / 2] = NAN;
+            if (variant == 2 && n > 4)
+                x[n / 3] = -INFINITY, x[0] = NAN;
+            /* end_mismatch: over the finite samples between the first and last finite */
+            size_t lo = 0, hi = n;
+            while (lo < n && !isfinite(x[lo]))
+                lo++;
+            while (hi > lo && !isfinite(x[hi - 1]))
+                hi--;
+            long double sq = 0;
+            size_t present = 0;
+            for (size_t i = lo; i < hi; i++)
+                if (isfinite(x[i]))
+                    sq += (long double)x[i] * x[i], present++;
+            double want = hi - lo < 2 ? NAN
+                                      : fabs(x[hi - 1] - x[lo]) / sqrt((double)(sq / present));
+            double got = vib_leak_end_mismatch(x, n);
+            if (isnan(want))
+                assert_true(isnan(got));
+            else
+                assert_true(fabs(got - want) <= 1e-14 * want);
+        }
+    }
+    free(x);
+
+    /* The power summary: lines 1.. below and in the top band, even and odd n,
+     * amplitude (Nyquist weighted) and power scalings. */
+    vib_diag_config cfg;
+    vib_diag_config_defaults(&cfg);
+    for (size_t n = 8; n <= 600; n += 23) {
+        for (int amp = 0; amp < 2; amp++) {
+            vib_alias_setup su;
+            vib_alias_setup_init(&su, &cfg, n, 1000, amp ? VIB_SCALING_AMPLITUDE : VIB_SCALING_PSD);
+            double *p = malloc(su.lines * sizeof *p);
+            assert_non_null(p);
+            for (size_t j = 0; j < su.lines; j++)
+                p[j] = lanes_uniform();
+            p[su.lines / 3] = NAN;
+            p[su.lines / 4] = -1;
+            p[su.lines / 5] = INFINITY;
+            p[su.lines - 1] *= 3;
+            vib_power_summary sum;
+            vib_power_summarise(&su, p, &sum);
+            long double total = 0, edge = 0;
+            double max = 0;
+            for (size_t j = 1; j < su.lines; j++) {
+                double v = p[j] > 0 && p[j] <= DBL_MAX ? p[j] : 0;
+                if (2 * j == n)
+                    v *= su.nyq_weight;
+                total += v;
+                if (j >= su.edge_line)
+                    edge += v;
+                max = v > max ? v : max;
+            }
+            assert_true(fabs(sum.total - (double)total) <= 1e-14 * (double)total);
+            assert_true(fabs(sum.edge - (double)edge) <= 1e-14 * (double)edge);
+            assert_true(sum.max == max);
+            free(p);
+        }
+    }
+
+    /* The tone test against the median selected by sorting. */
+    vib_leak_model m;
+    double w[64];
+    for (int i = 0; i < 64; i++)
+        w[i] = 1;
+    vib_error err;
+    assert_int_equal(vib_leak_model_init(&m, w, 64, &err), VIB_OK);
+    double power[33], noise[255], sorted[255];
+    for (int iter = 0; iter < 3000; iter++) {
+        size_t count = 1 + (size_t)(lanes_uniform() * 254);
+        for (size_t i = 0; i < count; i++) {
+            /* ties and zeros on purpose */
+            noise[i] = lanes_uniform() < 0.2 ? 0 : floor(lanes_uniform() * 8) * 0.125;
+            sorted[i] = noise[i];
+        }
+        qsort(sorted, count, sizeof *sorted, cmp_double);
+        double median = sorted[(count - 1) / 2];
+        for (int j = 0; j < 33; j++)
+            power[j] = 0;
+        double line = floor(lanes_uniform() * 24) * 0.125 * cfg.leakage_tone_rel / 2;
+        power[10] = line;
+        vib_peak pk = {.freq_hz = 10, .bin = 10.0, .value = line};
+        vib_diag_input in = {.power = power, .lines = 33, .peaks = &pk, .npeaks = 1};
+        vib_leak_history hist = {{0}, 0, 0};
+        vib_leak_diag out;
+        vib_leak_evaluate(&m, &cfg, &in, noise, count, &hist, &out);
+        bool tone = line > cfg.leakage_tone_rel * median;
+        assert_int_equal(out.npeaks, tone ? 1 : 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -791,6 +915,7 @@ int main(void)
         cmocka_unit_test(test_json_keys),
         cmocka_unit_test(test_config_check),
         cmocka_unit_test(test_through_analyzer),
+        cmocka_unit_test(test_lane_sums),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -425,6 +425,288 @@ static void test_random_bytes(void **state)
     assert_true(ok > 5000);
 }
 
+/* ---- the fast pass against jansson ----------------------------------------
+ * vib_ingest_header_parse takes the usual headers in a single pass and hands
+ * everything else to vib_ingest_header_parse_json (jansson), the reference:
+ * on every input both must give the same code, the same message and the
+ * same header, byte for byte. */
+
+static void same_as_jansson(const void *buf, size_t len, int *accepted)
+{
+    vib_ingest_header *a = malloc(sizeof *a), *b = malloc(sizeof *b);
+    assert_non_null(a);
+    assert_non_null(b);
+    memset(a, 0x11, sizeof *a);
+    memset(b, 0x22, sizeof *b);
+    vib_error ea = {0}, eb = {0};
+    int ra = vib_ingest_header_parse_json(buf, len, a, &ea);
+    int rb = vib_ingest_header_parse(buf, len, b, &eb);
+    if (ra != rb || (ra ? strcmp(ea.msg, eb.msg) != 0 : memcmp(a, b, sizeof *a) != 0))
+        fail_msg("fast pass differs from jansson on '%.*s'\n  jansson: %d %s\n  fast:    %d %s",
+                 (int)(len > 300 ? 300 : len), (const char *)buf, ra, ea.msg, rb, eb.msg);
+    if (accepted && ra == VIB_OK)
+        ++*accepted;
+    free(a);
+    free(b);
+}
+
+static void same_text(const char *json) { same_as_jansson(json, strlen(json), NULL); }
+
+static void test_fast_pass_cases(void **state)
+{
+    (void)state;
+    static const char *const values[] = {
+        "0", "-0", "-0.0", "0.0", "1", "-1", "1e400", "-1e400", "1e-400", "01", "1.", ".5", "-",
+        "1e", "1e+", "1E5", "2.5E-3", "2.5e+3", "99999999999999999999", "-99999999999999999999",
+        "9223372036854775807", "9223372036854775808", "-9223372036854775808",
+        "123456789012345678", "1234567890123456789", "1.7976931348623157e308", "1.8e308",
+        "4.9e-324", "2e-324", "NaN", "Infinity", "true", "false", "null", "\"5\"", "[1]", "{}",
+        "1.5x", "0x10", "+1", "1.0", "10000000", "10000000.0000001", "1e7", "1.0000000001e7",
+        "51200", "1765000000.123456", "0.1", "0.30000000000000004",
+        "3.141592653589793238462643383279502884197169399375105820974944592307816406286208998628034825342117067982148086513282306647093844609550582231725359408128481117450284102701938521105559644622948954930381964",
+    };
+    char buf[512];
+    for (size_t i = 0; i < sizeof values / sizeof *values; i++) {
+        static const char *const keys[] = {"fs", "scale", "seq", "t0", "channel", "unit", "format"};
+        for (size_t k = 0; k < sizeof keys / sizeof *keys; k++) {
+            snprintf(buf, sizeof buf, "{\"channel\":\"a\",\"fs\":100,\"format\":\"f32le\",\"%s\":%s}",
+                     keys[k], values[i]);
+            same_text(buf);
+            snprintf(buf, sizeof buf, "{\"%s\":%s,\"channels\":[\"a\"],\"format\":\"i16le\",\"fs\":9}",
+                     keys[k], values[i]);
+            same_text(buf);
+        }
+    }
+    static const char *const texts[] = {
+        "", " ", "{", "}", "{}", "[]", "{} ", " {\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"} \r\n\t",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"}x",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"}{}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"\f}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"fs\":2}",
+        "{\"channel\":\"a\",\"channel\":\"b\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a\",\"channels\":[\"b\"],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[\"a\",],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[\"a\" \"b\"],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[\"a\",\"b\",\"a\"],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[\"a\",\"b\",\"c\"],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":[\"a\",1],\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channels\":\"a\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a b\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a/b\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"\\u0041\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a\\\"b\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a\x7f\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"\xc3\xa9\",\"fs\":1,\"format\":\"f32le\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"m/s\xc2\xb2\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xce\xbcm\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xc0\xaf\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xed\xa0\x80\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xf4\x90\x80\x80\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xf0\x9f\x98\x80\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\xe2\x82\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"g\x7f\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"g\x01\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"\\u00b5\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"01234567890123456789012345678901\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"012345678901234567890123456789012\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\",\"unit\":\"012345678901234567890123456789\xc2\xb2\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"F32LE\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\\u0000\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f64le\",\"source\":\"daq1\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"f64le\",\"x\":{\"a\":1,\"a\":2}}",
+        "{\"chan\\u006eel\":\"a\",\"fs\":1,\"format\":\"f64le\"}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"i32le\",\"seq\":1.0}",
+        "{\"channel\":\"a\",\"fs\":1,\"format\":\"i32le\",\"seq\":-5}",
+        "{\"channel\":\"a\"\n,\n\"fs\"\n:\n1\n,\"format\"\t:\t\"i32le\"\r}",
+        "\xef\xbb\xbf{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"}",
+    };
+    for (size_t i = 0; i < sizeof texts / sizeof *texts; i++)
+        same_text(texts[i]);
+    /* A NUL inside, and at the end. */
+    static const char nul1[] = "{\"channel\":\"a\",\"fs\":1,\"format\":\"f32le\"}";
+    same_as_jansson(nul1, sizeof nul1, NULL);
+    static const char nul2[] = "{\"channel\":\"a\0\",\"fs\":1,\"format\":\"f32le\"}";
+    same_as_jansson(nul2, sizeof nul2 - 1, NULL);
+    /* 64 names and 65; the longest name and one byte more. */
+    char big[8192];
+    for (int n = 63; n <= 65; n++) {
+        size_t used = (size_t)snprintf(big, sizeof big, "{\"channels\":[");
+        for (int c = 0; c < n; c++)
+            used += (size_t)snprintf(big + used, sizeof big - used, "%s\"c%02d\"", c ? "," : "", c);
+        snprintf(big + used, sizeof big - used, "],\"fs\":51200,\"format\":\"f32le\",\"unit\":\"g\","
+                 "\"seq\":17,\"t0\":1765000000.125}");
+        same_text(big);
+    }
+    for (int len = 63; len <= 65; len++) {
+        snprintf(big, sizeof big, "{\"channel\":\"%0*d\",\"fs\":1,\"format\":\"f32le\"}", len, 7);
+        same_text(big);
+    }
+    /* Every prefix of a full header. */
+    const char *full = "{\"channels\":[\"x\",\"y\"],\"fs\":25600.5,\"format\":\"i16le\",\"scale\":-0.5,"
+                       "\"unit\":\"m/s\xc2\xb2\",\"seq\":17,\"t0\":1765000000.125}";
+    for (size_t n = 0; n <= strlen(full); n++)
+        same_as_jansson(full, n, NULL);
+}
+
+/* Generated headers: random key order, whitespace, names, numbers and
+ * units, most of them valid, the rest with one thing or a few bytes wrong. */
+static char gbuf[8192];
+static size_t glen;
+static unsigned bad_rate;
+static unsigned pick(unsigned n) { return (unsigned)(next() % n); }
+static void put(const char *s)
+{
+    size_t l = strlen(s);
+    if (glen + l < sizeof gbuf)
+        memcpy(gbuf + glen, s, l), glen += l;
+}
+static void gen_ws(void)
+{
+    static const char *const w[] = {"", "", "", " ", "\n", "\t", "\r\n  ", " \f", "\v"};
+    put(w[pick(100 * bad_rate) ? pick(7) : 7 + pick(2)]);
+}
+
+static void gen_name(int i)
+{
+    static const char *const pieces[] = {"c", "x", "acc", "A_1", "-", ".", "~", "ch/1", "a b",
+                                         "\\u0041", "\\\"", "\\/", "\xc3\xa9", "\x7f", "\x01",
+                                         "0", "\xff", "\xed\xa0\x80", "\xe0\x80\xaf"};
+    char t[16];
+    put("\"");
+    if (pick(3)) {
+        snprintf(t, sizeof t, "c%02d", pick(10 * bad_rate) ? i : (int)pick(70));
+        put(t);
+    } else if (pick(bad_rate)) {
+        snprintf(t, sizeof t, "n%d", i);
+        put(t);
+    }
+    for (int k = 0; k < 3 && pick(bad_rate) == 0; k++)
+        put(pieces[pick(4) ? pick(7) : pick(sizeof pieces / sizeof *pieces)]);
+    if (pick(50 * bad_rate) == 0)
+        for (int k = 0; k < 70; k++)
+            put("y");
+    put("\"");
+}
+
+static void gen_number(int kind)
+{
+    static const char *const odd[] = {"0", "-0", "-0.0", "1e400", "1e-400", "01", "1.", ".5",
+                                      "-", "1e", "99999999999999999999", "1234567890123456789",
+                                      "1.8e308", "4.9e-324", "NaN", "true", "null", "\"5\"",
+                                      "1.5x", "+1", "1.0", "1e7", "1.0000000001e7", "-1"};
+    char t[64];
+    if (pick(3 * bad_rate) == 0) {
+        put(odd[pick(sizeof odd / sizeof *odd)]);
+        return;
+    }
+    if (kind == 0)
+        snprintf(t, sizeof t, "%u", 1 + pick(200000));
+    else if (kind == 1)
+        snprintf(t, sizeof t, "%.*f", (int)pick(10), (pick(2) ? -1 : 1) * pick(1000000) / 7.0);
+    else
+        snprintf(t, sizeof t, "%.*e", (int)pick(17), 1765000000.0 + pick(1000000) / 1024.0);
+    put(t);
+}
+
+static void gen_header(void)
+{
+    static const char *const formats[] = {"f32le", "f64le", "i16le", "i32le", "f32", "", "i16le "};
+    static const char *const units[] = {"g", "m/s\xc2\xb2", "", "\xce\xbcm", "g\x7f", "\\u00b5",
+                                        "0123456789012345678901234567890123", "\xc0\xaf", "a\"b"};
+    glen = 0;
+    gen_ws();
+    put(pick(100) ? "{" : "[");
+    int keys[12], nk = 0;
+    keys[nk++] = pick(20) ? (pick(4) ? 1 : 0) : (int)pick(12);
+    if (pick(30))
+        keys[nk++] = 2;
+    if (pick(30))
+        keys[nk++] = 3;
+    for (int k = 4; k < 8; k++)
+        if (pick(2))
+            keys[nk++] = k;
+    if (pick(15) == 0)
+        keys[nk++] = 8 + (int)pick(4);
+    for (int i = nk - 1; i > 0; i--) {
+        int j = (int)pick((unsigned)i + 1), t = keys[i];
+        keys[i] = keys[j], keys[j] = t;
+    }
+    int nch = pick(4) ? 1 + (int)pick(64) : 64;
+    for (int i = 0; i < nk; i++) {
+        if (i) {
+            gen_ws();
+            put(pick(200) ? "," : ";");
+        }
+        gen_ws();
+        static const char *const names[] = {"\"channel\"", "\"channels\"", "\"fs\"", "\"format\"",
+                                             "\"scale\"", "\"unit\"", "\"seq\"", "\"t0\"",
+                                             "\"source\"", "\"fs\"", "\"channel\"", "\"t\\u0030\""};
+        put(names[keys[i]]);
+        gen_ws();
+        put(":");
+        gen_ws();
+        switch (keys[i]) {
+        case 0: if (pick(30)) gen_name(0); else gen_number(0); break;
+        case 1:
+            put("[");
+            for (int c = 0, n = pick(10) ? nch : (int)pick(70); c < n; c++) {
+                if (c) {
+                    gen_ws();
+                    put(",");
+                }
+                gen_ws();
+                gen_name(c);
+            }
+            gen_ws();
+            put(pick(300) ? "]" : "");
+            break;
+        case 2: gen_number((int)pick(2)); break;
+        case 3: put("\""); put(formats[pick(10) ? pick(4) : pick(7)]); put("\""); break;
+        case 4: gen_number(1); break;
+        case 5: put("\""); put(units[pick(4) ? pick(4) : pick(9)]); put("\""); break;
+        case 6: gen_number(0); break;
+        case 7: gen_number(2); break;
+        case 8: put(pick(2) ? "\"daq1\"" : "{\"a\":1,\"a\":2}"); break;
+        case 9: put("1000"); break;
+        case 10: put("\"dup\""); break;
+        default: put("1"); break;
+        }
+    }
+    gen_ws();
+    put(pick(100) ? "}" : "");
+    gen_ws();
+    for (int m = pick(4 * bad_rate) == 0 ? 1 + (int)pick(3) : 0; m > 0 && glen > 0; m--) {
+        size_t at = pick((unsigned)glen);
+        if (pick(3) == 0)
+            gbuf[at] = (char)pick(256);
+        else if (pick(2)) {
+            memmove(gbuf + at, gbuf + at + 1, glen - at - 1);
+            glen--;
+        } else if (glen + 1 < sizeof gbuf) {
+            memmove(gbuf + at + 1, gbuf + at, glen - at);
+            gbuf[at] = "{}[]\",:0-.e \\\x80"[pick(15)];
+            glen++;
+        }
+    }
+}
+
+static void test_fast_pass_generated(void **state)
+{
+    (void)state;
+    int accepted = 0, total = 40000;
+    for (int i = 0; i < total; i++) {
+        bad_rate = i % 2 ? 3 : 60;
+        gen_header();
+        same_as_jansson(gbuf, glen, &accepted);
+    }
+    printf("fast pass vs jansson: %d generated headers, %d valid, all alike\n", total, accepted);
+    assert_true(accepted > total / 10 && accepted < total - total / 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +724,8 @@ int main(void)
         cmocka_unit_test(test_convert_floats_nonfinite),
         cmocka_unit_test(test_seq_tracker),
         cmocka_unit_test(test_random_bytes),
+        cmocka_unit_test(test_fast_pass_cases),
+        cmocka_unit_test(test_fast_pass_generated),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
