@@ -4,9 +4,15 @@
 # build-san/.  Missing Debian packages are installed by scripts/deps.sh.
 
 SAN ?= 0
+TSAN ?= 0
 ifeq ($(SAN),1)
 BUILD ?= build-san
 SANFLAGS = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+OPT = -O1 -g
+else ifeq ($(TSAN),1)
+# ThreadSanitizer, for the analysis threads ([daemon] threads, daemon/workers.h).
+BUILD ?= build-tsan
+SANFLAGS = -fsanitize=thread -fno-omit-frame-pointer
 OPT = -O1 -g
 else
 BUILD ?= build
@@ -23,9 +29,9 @@ PC_CFLAGS = $(shell pkg-config --cflags $(PKGS))
 PC_LIBS = $(shell pkg-config --libs $(PKGS))
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka)
 
-CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE $(OPT) $(SANFLAGS) \
+CFLAGS_ALL = -std=c11 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -pthread $(OPT) $(SANFLAGS) \
              -MMD -MP -Ilib -Iio -Idaemon -Iclients -Ibench $(PC_CFLAGS) $(CFLAGS)
-LDFLAGS_ALL = $(SANFLAGS) $(LDFLAGS)
+LDFLAGS_ALL = $(SANFLAGS) -pthread $(LDFLAGS)
 
 LIB_SRC = $(wildcard lib/*.c)
 LIB_OBJ = $(LIB_SRC:%.c=$(BUILD)/obj/%.o)

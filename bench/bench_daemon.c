@@ -23,8 +23,10 @@
  * Last line: `daemon_msps = X` (millions of samples per second).
  *
  * Usage: vibbench daemon [--seconds S] [--runs R] [--realtime S] [--frames F]
- *                        [--window W] [--channels C] [--set KEY=VALUE ...]
- * (--set: an [analysis] key other than n, overlap, average, e.g. damping=false)
+ *                        [--window W] [--channels C] [--threads K] [--set KEY=VALUE ...]
+ * (--set: an [analysis] key other than n, overlap, average, e.g. damping=false;
+ * --threads K: [daemon] threads = K, the analysis worker threads, 0..64; not
+ * given: the daemon's default, 1) 
  * Env VIBBENCH_VIBD_WRAP="valgrind --tool=callgrind ..." runs vibd under a
  * profiler. */
 #include <errno.h>
@@ -66,6 +68,8 @@ typedef struct {
     double seconds, realtime;
     int runs;
     size_t frames, window, channels;
+    int threads;                   /* --threads K; -1: not written */
+    char daemon_extra[64];
     const char *sets[MAX_SETS];    /* --set KEY=VALUE */
     size_t nsets;
     char analysis[2048];
@@ -83,16 +87,30 @@ typedef struct {
 } flow;
 
 typedef struct {
-    double msps, seconds, startup_s;
+    double msps, seconds, startup_s, cpu_s;
+    double busiest_cpu_s;          /* the vibd thread that used the most CPU in the run */
+    char busiest[20];
     uint64_t samples, spectra;
     long hwm_kb, rss_kb;
     bool clean;
 } run_result;
 
+/* What the machine's cores could take, from vibd's CPU in the run: the
+ * samples over the larger of its busiest thread's CPU seconds (one thread
+ * runs on one core at a time) and its total CPU seconds shared out over the
+ * online cores.  Load-independent, unlike the wall rate on a shared machine. */
+static double capacity_msps(const run_result *r)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    double share = r->cpu_s / (double)(cores > 0 ? cores : 1);
+    double t = r->busiest_cpu_s > share ? r->busiest_cpu_s : share;
+    return t > 0 ? (double)r->samples / t / 1e6 : 0.0;
+}
+
 static int parse_args(int argc, char **argv, options *o)
 {
     *o = (options){.seconds = 3, .runs = 3, .realtime = 5, .frames = 1024, .window = 8,
-                   .channels = MAX_CH};
+                   .channels = MAX_CH, .threads = -1};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -130,14 +148,18 @@ static int parse_args(int argc, char **argv, options *o)
             o->window = (size_t)x;
         else if (!strcmp(a, "--channels") && x >= 1 && x <= MAX_CH)
             o->channels = (size_t)x;
+        else if (!strcmp(a, "--threads") && x <= 64 && x == (int)x)
+            o->threads = (int)x;
         else {
             fprintf(stderr, "vibbench daemon: %s %s: unknown option or out of range "
                     "(--seconds (0,600] --runs 1..%d --realtime [0,600] --frames 16..65536 "
-                    "--window 1..1024 --channels 1..%d)\n", a, v, MAX_RUNS, MAX_CH);
+                    "--window 1..1024 --channels 1..%d --threads 0..64)\n", a, v, MAX_RUNS, MAX_CH);
             return -1;
         }
         i++;
     }
+    if (o->threads >= 0)
+        snprintf(o->daemon_extra, sizeof o->daemon_extra, "threads = %d\n", o->threads);
     /* The [analysis] section: the fixed keys, the defaults not replaced, the sets. */
     size_t used = (size_t)snprintf(o->analysis, sizeof o->analysis, "%s", FIXED_ANALYSIS);
     for (size_t d = 0; d < sizeof analysis_defaults / sizeof *analysis_defaults; d++) {
@@ -466,7 +488,7 @@ static int run_once(void *zctx, const options *o, bool paced, double seconds, ru
     bench_vibd v;
     flow f;
     memset(&f, 0, sizeof f);
-    if (bench_vibd_start(&v, zctx, o->analysis))
+    if (bench_vibd_start_ex(&v, zctx, o->daemon_extra, o->analysis))
         return -1;
     int rc = -1;
     if (flow_open(&f, zctx, &v, o->channels, o->frames))
@@ -481,6 +503,8 @@ static int run_once(void *zctx, const options *o, bool paced, double seconds, ru
         goto out;
     r->startup_s = bench_now() - t_create;
     double cpu0 = bench_proc_cpu_s(v.pid);
+    static bench_threads th0, th1;
+    bench_proc_threads(v.pid, &th0);
     double start = bench_now(), stop = start + seconds;
     if (paced)   /* message 0 was due at the start: on in its rhythm */
         start -= (double)o->frames / FS;
@@ -544,6 +568,22 @@ static int run_once(void *zctx, const options *o, bool paced, double seconds, ru
     for (size_t c = 0; c < o->channels; c++)
         r->spectra += f.next_seq[c];
     double cpu = bench_proc_cpu_s(v.pid) - cpu0;
+    r->cpu_s = cpu;
+    bench_proc_threads(v.pid, &th1);
+    int bi = bench_threads_busiest(&th0, &th1, &r->busiest_cpu_s);
+    snprintf(r->busiest, sizeof r->busiest, "%s", bi >= 0 ? th1.name[bi] : "?");
+    if (!paced) {   /* where vibd's CPU went, per thread */
+        printf("  vibd threads' CPU s:");
+        for (int i = 0; i < th1.n; i++) {
+            double before = 0;
+            for (int j = 0; j < th0.n; j++)
+                if (th0.tid[j] == th1.tid[i])
+                    before = th0.cpu_s[j];
+            if (th1.cpu_s[i] - before > 0)
+                printf(" %s %.2f", th1.name[i], th1.cpu_s[i] - before);
+        }
+        printf("\n");
+    }
     /* Status once the last message is in (after the last block there may be
      * one more that completes none). */
     json_t *st = NULL;
@@ -614,8 +654,11 @@ int bench_daemon(int argc, char **argv)
         putchar(*p == '\n' ? (p[1] ? ',' : '\n') : *p);
     printf("throughput: %d runs of %.1f s pushing as fast as vibd takes it, at most %zu "
            "messages in flight\n", o.runs, o.seconds, o.window);
-    printf("%-4s %12s %9s %11s %9s %10s %8s %10s\n", "run", "samples", "seconds", "Msamples/s",
-           "spectra", "VmHWM MiB", "drops", "start-up s");
+    if (o.threads >= 0)
+        printf("[daemon] threads = %d\n", o.threads);
+    printf("%-4s %12s %9s %11s %9s %10s %8s %10s %12s %22s\n", "run", "samples", "seconds",
+           "Msamples/s", "spectra", "VmHWM MiB", "drops", "start-up s", "CPU ns/sample",
+           "Ms/s on the cores (est.)");
     double rates[MAX_RUNS];
     int nrates = 0, failed = 0;
     long worst_hwm = 0;
@@ -625,9 +668,11 @@ int bench_daemon(int argc, char **argv)
             failed = 1;
             break;
         }
-        printf("%-4d %12llu %9.3f %11.2f %9llu %10.1f %8s %10.3f\n", i + 1,
+        printf("%-4d %12llu %9.3f %11.2f %9llu %10.1f %8s %10.3f %12.1f %13.2f (%s)\n", i + 1,
                (unsigned long long)r.samples, r.seconds, r.msps, (unsigned long long)r.spectra,
-               (double)r.hwm_kb / 1024.0, r.clean ? "none" : "SOME", r.startup_s);
+               (double)r.hwm_kb / 1024.0, r.clean ? "none" : "SOME", r.startup_s,
+               r.samples ? r.cpu_s * 1e9 / (double)r.samples : 0.0,
+               capacity_msps(&r), r.busiest);
         fflush(stdout);
         if (r.hwm_kb > worst_hwm)
             worst_hwm = r.hwm_kb;
@@ -660,9 +705,9 @@ int bench_daemon(int argc, char **argv)
                     print_latency(label, json_object_get(c, "latency_us"));
                 }
             double cpu = json_real_value(json_object_get(st, "bench_vibd_cpu_s"));
-            printf("  vibd CPU: %.2f s over %.2f s (%.0f%% of a core); drops: %s\n", cpu,
-                   r.seconds, r.seconds > 0 ? 100 * cpu / r.seconds : 0,
-                   r.clean ? "none" : "SOME");
+            printf("  vibd CPU: %.2f s over %.2f s (%.0f%% of a core, %.1f ns/sample); drops: "
+                   "%s\n", cpu, r.seconds, r.seconds > 0 ? 100 * cpu / r.seconds : 0,
+                   r.samples ? cpu * 1e9 / (double)r.samples : 0.0, r.clean ? "none" : "SOME");
             printf("  vibd memory: VmRSS %.1f MiB, VmHWM %.1f MiB; configured history %.1f "
                    "MiB (%zu x %ld x %d lines x 4 B); goal <= 64 MiB + history = %.1f MiB\n",
                    (double)r.rss_kb / 1024.0, (double)r.hwm_kb / 1024.0, history_mib,

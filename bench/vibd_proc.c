@@ -1,6 +1,7 @@
 #include "vibd_proc.h"
 
 #include <arpa/inet.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -68,15 +69,15 @@ static int free_ports(int ports[3])
     return rc;
 }
 
-static int write_config(bench_vibd *v, const char *sections)
+static int write_config(bench_vibd *v, const char *daemon_extra, const char *sections)
 {
     FILE *f = fopen(v->conf, "w");
     if (!f) {
         fprintf(stderr, "vibbench: %s: %s\n", v->conf, strerror(errno));
         return -1;
     }
-    fprintf(f, "[daemon]\nquery = %s\npublish = %s\ningest = %s\nlog_level = warning\n\n%s\n",
-            v->query, v->publish, v->ingest, sections);
+    fprintf(f, "[daemon]\nquery = %s\npublish = %s\ningest = %s\nlog_level = warning\n%s\n%s\n",
+            v->query, v->publish, v->ingest, daemon_extra, sections);
     return fclose(f) ? -1 : 0;
 }
 
@@ -212,6 +213,12 @@ static void remove_files(bench_vibd *v)
 
 int bench_vibd_start(bench_vibd *v, void *zctx, const char *sections)
 {
+    return bench_vibd_start_ex(v, zctx, "", sections);
+}
+
+int bench_vibd_start_ex(bench_vibd *v, void *zctx, const char *daemon_extra,
+                        const char *sections)
+{
     memset(v, 0, sizeof *v);
     v->zctx = zctx;
     char vibd[BENCH_PATH_SIZE];
@@ -234,7 +241,7 @@ int bench_vibd_start(bench_vibd *v, void *zctx, const char *sections)
         snprintf(v->query, sizeof v->query, "tcp://127.0.0.1:%d", ports[0]);
         snprintf(v->publish, sizeof v->publish, "tcp://127.0.0.1:%d", ports[1]);
         snprintf(v->ingest, sizeof v->ingest, "tcp://127.0.0.1:%d", ports[2]);
-        if (write_config(v, sections))
+        if (write_config(v, daemon_extra, sections))
             break;
         v->pid = spawn(v, vibd);
         if (v->pid < 0) {
@@ -324,6 +331,68 @@ long bench_proc_kb(pid_t pid, const char *key)
         }
     fclose(f);
     return kb;
+}
+
+/* utime + stime (s) and the name of a /proc .../stat file. */
+static double stat_cpu(const char *path, char *name, size_t cap)
+{
+    char buf[1024];
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    const char *open = strchr(buf, '('), *p = strrchr(buf, ')');
+    if (!open || !p)
+        return -1;
+    if (name)
+        snprintf(name, cap, "%.*s", (int)(p - open - 1), open + 1);
+    unsigned long long ut = 0, st = 0;
+    if (sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &ut, &st) != 2)
+        return -1;
+    return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+}
+
+int bench_proc_threads(pid_t pid, bench_threads *out)
+{
+    char dir[64];
+    snprintf(dir, sizeof dir, "/proc/%d/task", (int)pid);
+    out->n = 0;
+    DIR *d = opendir(dir);
+    if (!d)
+        return -1;
+    struct dirent *e;
+    while ((e = readdir(d)) && out->n < BENCH_THREADS_MAX) {
+        if (e->d_name[0] < '0' || e->d_name[0] > '9')
+            continue;
+        char path[64 + 256 + 8];
+        snprintf(path, sizeof path, "%s/%s/stat", dir, e->d_name);
+        double c = stat_cpu(path, out->name[out->n], sizeof out->name[0]);
+        if (c < 0)
+            continue;
+        out->tid[out->n] = atoi(e->d_name);
+        out->cpu_s[out->n++] = c;
+    }
+    closedir(d);
+    return 0;
+}
+
+int bench_threads_busiest(const bench_threads *a, const bench_threads *b, double *cpu_s)
+{
+    int best = -1;
+    *cpu_s = 0;
+    for (int i = 0; i < b->n; i++) {
+        double before = 0;
+        for (int j = 0; j < a->n; j++)
+            if (a->tid[j] == b->tid[i])
+                before = a->cpu_s[j];
+        if (b->cpu_s[i] - before > *cpu_s) {
+            *cpu_s = b->cpu_s[i] - before;
+            best = i;
+        }
+    }
+    return best;
 }
 
 double bench_proc_cpu_s(pid_t pid)

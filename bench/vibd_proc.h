@@ -34,6 +34,9 @@ int bench_sibling(const char *name, char *out, size_t cap);
  * answers status within 10 s; else -1 with a message on stderr (and nothing
  * left running). */
 int bench_vibd_start(bench_vibd *v, void *zctx, const char *sections);
+/* The same with daemon_extra lines added to [daemon] (e.g. "threads = 2\n"). */
+int bench_vibd_start_ex(bench_vibd *v, void *zctx, const char *daemon_extra,
+                        const char *sections);
 
 /* The status reply (a new reference), NULL on timeout or error. */
 json_t *bench_vibd_status(bench_vibd *v, int timeout_ms);
@@ -43,6 +46,19 @@ long bench_proc_kb(pid_t pid, const char *key);
 
 /* Seconds of CPU (user + system) the process used so far; -1 if unknown. */
 double bench_proc_cpu_s(pid_t pid);
+
+/* Its threads (/proc/PID/task): id, name, CPU s so far. */
+#define BENCH_THREADS_MAX 128
+typedef struct {
+    int n;
+    int tid[BENCH_THREADS_MAX];
+    char name[BENCH_THREADS_MAX][20];
+    double cpu_s[BENCH_THREADS_MAX];
+} bench_threads;
+int bench_proc_threads(pid_t pid, bench_threads *out);
+/* The thread that used the most CPU between a and b (by id): its index in b
+ * and the seconds; -1 if none. */
+int bench_threads_busiest(const bench_threads *a, const bench_threads *b, double *cpu_s);
 
 /* Stops it (SIGTERM, at most 5 s, then SIGKILL), removes its files; returns
  * its exit status (or -1 if it had to be killed or was not running). */

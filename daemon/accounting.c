@@ -39,12 +39,11 @@ vibd_accounting_keep *vibd_accounting_save(const vibd_daemon *d)
         s->acct = d->sources[i]->acct;
     }
     for (size_t i = 0; i < vibd_channels_count(d->channels) && k->nch < VIBD_CHANNELS_MAX; i++) {
-        const vibd_channel *ch = vibd_channels_at(d->channels, i);
+        vibd_channel *ch = vibd_channels_at(d->channels, i);
         chan_snap *c = &k->ch[k->nch++];
         snprintf(c->name, sizeof c->name, "%s", ch->name);
         snprintf(c->source, sizeof c->source, "%s", ch->source);
-        c->analysed = vibd_channel_analysed(ch);
-        c->pending = vibd_channel_pending(ch);
+        vibd_channel_counts(ch, &c->analysed, &c->pending);
         c->restart = ch->c.dropped_restart;
         c->no_analyzer = ch->c.dropped_no_analyzer;
     }
@@ -99,12 +98,14 @@ json_t *vibd_source_accounting_json(const vibd_source *s, const vibd_channels *c
     uint64_t no_analyzer = a->retired_no_analyzer, delivered = 0;
     size_t nch = 0;
     for (size_t i = 0; i < vibd_channels_count(chs); i++) {
-        const vibd_channel *ch = vibd_channels_at(chs, i);
+        vibd_channel *ch = vibd_channels_at(chs, i);
         if (strcmp(ch->source, s->name))
             continue;
         nch++;
-        analysed += vibd_channel_analysed(ch);
-        pending += vibd_channel_pending(ch);
+        uint64_t a, p;
+        vibd_channel_counts(ch, &a, &p);   /* consistent under its lock */
+        analysed += a;
+        pending += p;
         restart += ch->c.dropped_restart;
         no_analyzer += ch->c.dropped_no_analyzer;
         delivered += ch->c.samples_in;

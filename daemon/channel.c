@@ -11,6 +11,7 @@
 #include "log.h"
 #include "msg_json.h"
 #include "recorder.h"
+#include "workers.h"
 
 const char *vibd_channel_state_name(vibd_channel_state s)
 {
@@ -50,6 +51,27 @@ static int alloc_history(vibd_channel *ch, vib_error *err)
     return VIB_OK;
 }
 
+/* Rule 4 under threads: the rate and sensor other workers compare with, and
+ * no peaks while the history is empty (main thread, after a change). */
+static void snap_stream(vibd_channel *ch)
+{
+    pthread_mutex_lock(&ch->peaks_mu);
+    ch->snap_fs = ch->fs;
+    snprintf(ch->snap_sensor, sizeof ch->snap_sensor, "%s", ch->analysis.sensor);
+    if (!ch->hist_count)
+        ch->snap_npeaks = 0;
+    pthread_mutex_unlock(&ch->peaks_mu);
+}
+
+/* The latest peaks (the worker, after each result). */
+static void snap_peaks(vibd_channel *ch, const vib_spectrum_header *h)
+{
+    pthread_mutex_lock(&ch->peaks_mu);
+    ch->snap_npeaks = h->npeaks;
+    memcpy(ch->snap_peaks, h->peaks, h->npeaks * sizeof h->peaks[0]);
+    pthread_mutex_unlock(&ch->peaks_mu);
+}
+
 vibd_channel *vibd_channel_create(const char *name, const char *source, bool configured,
                                   const vibd_analysis *a, const char *unit, double fs,
                                   vib_error *err)
@@ -65,7 +87,22 @@ vibd_channel *vibd_channel_create(const char *name, const char *source, bool con
     ch->configured = configured;
     ch->analysis = *a;
     ch->state = VIBD_CH_WAITING;
+    ch->worker = -1;
+    if (pthread_mutex_init(&ch->mu, NULL)) {
+        vib_fail(err, VIB_ENOMEM, "channel %s: no mutex", name);
+        free(ch);
+        return NULL;
+    }
+    if (pthread_mutex_init(&ch->peaks_mu, NULL)) {
+        vib_fail(err, VIB_ENOMEM, "channel %s: no mutex", name);
+        pthread_mutex_destroy(&ch->mu);
+        free(ch);
+        return NULL;
+    }
+    snap_stream(ch);
     if (alloc_history(ch, err)) {
+        pthread_mutex_destroy(&ch->peaks_mu);
+        pthread_mutex_destroy(&ch->mu);
         free(ch);
         return NULL;
     }
@@ -76,13 +113,38 @@ vibd_channel *vibd_channel_create(const char *name, const char *source, bool con
     return ch;
 }
 
+void vibd_channel_lock(vibd_channel *ch) { pthread_mutex_lock(&ch->mu); }
+void vibd_channel_unlock(vibd_channel *ch) { pthread_mutex_unlock(&ch->mu); }
+
+/* Threads: waits until the worker has run every record of ch, then takes
+ * its mutex (the worker lowers the queued count under it, so once the count
+ * is 0 and the mutex ours, the worker is done with ch). */
+static void quiesce_lock(vibd_channel *ch)
+{
+    if (ch->pool && ch->worker >= 0)
+        vibd_workers_quiesce(ch->pool, ch);
+    vibd_channel_lock(ch);
+}
+
+void vibd_channel_quiesce(vibd_channel *ch)
+{
+    quiesce_lock(ch);
+    vibd_channel_unlock(ch);
+}
+
 void vibd_channel_destroy(vibd_channel *ch)
 {
     if (!ch)
         return;
+    quiesce_lock(ch);
+    vibd_channel_unlock(ch);
+    if (ch->pool && ch->worker >= 0)
+        vibd_workers_unassign(ch->pool, ch->worker);
     vib_analyzer_destroy(ch->an);
     vibd_damping_track_destroy(ch->damping);
     free_history(ch);
+    pthread_mutex_destroy(&ch->peaks_mu);
+    pthread_mutex_destroy(&ch->mu);
     free(ch);
 }
 
@@ -100,13 +162,27 @@ uint64_t vibd_channel_analysed(const vibd_channel *ch)
     return ch->c.analysed_before + analysed_now(ch);
 }
 
-uint64_t vibd_channel_pending(const vibd_channel *ch)
+/* In the analyzer alone. */
+static uint64_t analyzer_pending(const vibd_channel *ch)
 {
     if (!ch->an)
         return 0;
     vib_analyzer_stats s;
     vib_analyzer_stats_get(ch->an, &s);
     return s.samples_pending;
+}
+
+uint64_t vibd_channel_pending(const vibd_channel *ch)
+{
+    return analyzer_pending(ch) + atomic_load_explicit(&ch->q_samples, memory_order_acquire);
+}
+
+void vibd_channel_counts(vibd_channel *ch, uint64_t *analysed, uint64_t *pending)
+{
+    vibd_channel_lock(ch);
+    *analysed = vibd_channel_analysed(ch);
+    *pending = vibd_channel_pending(ch);
+    vibd_channel_unlock(ch);
 }
 
 /* Retires the analyzer: its counters go into the totals, its pending samples
@@ -130,7 +206,7 @@ static void retire_analyzer(vibd_channel *ch)
     if (s.dft_checked && !(s.dft_max_rel_err <= b->dft_max_rel_err))
         b->dft_max_rel_err = s.dft_max_rel_err;
     ch->c.analysed_before += analysed_now(ch);
-    ch->c.dropped_restart += vibd_channel_pending(ch);
+    ch->c.dropped_restart += analyzer_pending(ch);   /* quiesced: nothing queued */
     vib_analyzer_destroy(ch->an);
     ch->an = NULL;
     vibd_damping_track_destroy(ch->damping);
@@ -139,7 +215,9 @@ static void retire_analyzer(vibd_channel *ch)
 
 void vibd_channel_carry_counters(vibd_channel *fresh, vibd_channel *old)
 {
+    quiesce_lock(old);
     retire_analyzer(old);   /* its analysed into the totals, its pending dropped (restart) */
+    vibd_channel_unlock(old);
     vib_analyzer_stats now = {0};
     if (fresh->an)
         vib_analyzer_stats_get(fresh->an, &now);
@@ -150,6 +228,7 @@ void vibd_channel_carry_counters(vibd_channel *fresh, vibd_channel *old)
 
 static int make_analyzer(vibd_channel *ch, double fs, vib_error *err)
 {
+    ch->pos = 0;   /* a new analyzer: stream position 0 */
     vib_analyzer_config ac;
     int rc = vibd_analysis_to_analyzer(&ch->analysis, fs, &ac, err);
     if (rc == VIB_OK) {
@@ -179,7 +258,26 @@ static int make_analyzer(vibd_channel *ch, double fs, vib_error *err)
     return VIB_OK;
 }
 
+static int set_stream_locked(vibd_channel *ch, double fs, const char *unit, vib_error *err);
+
 int vibd_channel_set_stream(vibd_channel *ch, double fs, const char *unit, vib_error *err)
+{
+    if (ch->an && ch->fs == fs && !strcmp(ch->unit, unit))
+        return VIB_OK;   /* the common case: nothing changes, no lock */
+    bool own = unit == ch->unit;
+    char keep[VIB_UNIT_MAX + 1];
+    if (own) {   /* create passes the channel's own unit */
+        snprintf(keep, sizeof keep, "%s", unit);
+        unit = keep;
+    }
+    quiesce_lock(ch);
+    int rc = set_stream_locked(ch, fs, unit, err);
+    vibd_channel_unlock(ch);
+    snap_stream(ch);
+    return rc;
+}
+
+static int set_stream_locked(vibd_channel *ch, double fs, const char *unit, vib_error *err)
 {
     bool same_unit = !strcmp(ch->unit, unit);
     if (ch->an && ch->fs == fs && same_unit)
@@ -190,7 +288,7 @@ int vibd_channel_set_stream(vibd_channel *ch, double fs, const char *unit, vib_e
             snprintf(what, sizeof what, "fs %.17g -> %.17g Hz", ch->fs, fs);
         else
             snprintf(what, sizeof what, "unit '%s' -> '%s'", ch->unit, unit);
-        uint64_t pending = vibd_channel_pending(ch);
+        uint64_t pending = analyzer_pending(ch);   /* quiesced */
         snprintf(ch->last_restart, sizeof ch->last_restart,
                  "channel %s: %s: analysis restarted, %llu pending samples dropped", ch->name,
                  what, (unsigned long long)pending);
@@ -199,18 +297,30 @@ int vibd_channel_set_stream(vibd_channel *ch, double fs, const char *unit, vib_e
         retire_analyzer(ch);
         ch->have_origin = false;   /* a new stream: its own time base */
     }
-    if (unit != ch->unit)   /* create passes the channel's own unit: no overlapping copy */
-        snprintf(ch->unit, sizeof ch->unit, "%s", unit);
+    snprintf(ch->unit, sizeof ch->unit, "%s", unit);   /* never ch->unit itself */
     if (ch->state == VIBD_CH_ERROR && ch->fs == fs && !ch->an)
         return vib_fail(err, VIB_EINVAL, "%s", ch->last_error);   /* failed before: no retry */
     ch->fs = fs;
     return make_analyzer(ch, fs, err);
 }
 
+static int reconfigure_locked(vibd_channel *ch, const vibd_analysis *a, const char *why,
+                              vib_error *err);
+
 int vibd_channel_reconfigure(vibd_channel *ch, const vibd_analysis *a, const char *why,
                              vib_error *err)
 {
-    uint64_t pending = vibd_channel_pending(ch);
+    quiesce_lock(ch);
+    int rc = reconfigure_locked(ch, a, why, err);
+    vibd_channel_unlock(ch);
+    snap_stream(ch);
+    return rc;
+}
+
+static int reconfigure_locked(vibd_channel *ch, const vibd_analysis *a, const char *why,
+                              vib_error *err)
+{
+    uint64_t pending = analyzer_pending(ch);   /* quiesced */
     retire_analyzer(ch);
     bool new_lines = a->n != ch->analysis.n || a->history != ch->analysis.history;
     ch->analysis = *a;
@@ -231,12 +341,20 @@ int vibd_channel_reconfigure(vibd_channel *ch, const vibd_analysis *a, const cha
     return ch->fs > 0 ? make_analyzer(ch, ch->fs, err) : VIB_OK;
 }
 
+/* The stream position of the next sample: the analyzer's, or under threads
+ * the main thread's own count of what it queued (the same number, without
+ * reading the analyzer a worker is running). */
+static uint64_t position(const vibd_channel *ch)
+{
+    return ch->pool ? ch->pos : vib_analyzer_position(ch->an);
+}
+
 void vibd_channel_set_time(vibd_channel *ch, double t)
 {
     if (!ch->an)
         return;
     /* Stream positions, gaps included: a gap moves time on like samples. */
-    ch->t_origin = t - (double)vib_analyzer_position(ch->an) / ch->fs;
+    ch->t_origin = t - (double)position(ch) / ch->fs;
     ch->have_origin = true;
 }
 
@@ -244,7 +362,7 @@ bool vibd_channel_next_time(const vibd_channel *ch, double *t)
 {
     if (!ch->an || !ch->have_origin)
         return false;
-    *t = ch->t_origin + (double)vib_analyzer_position(ch->an) / ch->fs;
+    *t = ch->t_origin + (double)position(ch) / ch->fs;
     return true;
 }
 
@@ -252,10 +370,32 @@ vibd_damping_track *vibd_channel_damping(const vibd_channel *ch) { return ch->da
 
 /* Rule 4: a slower channel of the same sensor is checked against the latest
  * peaks of each faster one. */
+static void cross_check_threaded(vibd_channel *ch, vib_spectrum_header *h)
+{
+    vibd_channels_lock(ch->registry);
+    size_t n = vibd_channels_count(ch->registry);
+    for (size_t i = 0; i < n; i++) {
+        vibd_channel *o = vibd_channels_at(ch->registry, i);
+        if (o == ch)
+            continue;
+        pthread_mutex_lock(&o->peaks_mu);
+        if (o->snap_fs > ch->fs && !strcmp(o->snap_sensor, ch->analysis.sensor) &&
+            o->snap_npeaks)
+            vib_alias_cross_check(o->snap_peaks, o->snap_npeaks, o->snap_fs, h->peaks,
+                                  h->npeaks, h->fs, h->df, o->name, &h->diag.aliasing);
+        pthread_mutex_unlock(&o->peaks_mu);
+    }
+    vibd_channels_unlock(ch->registry);
+}
+
 static void cross_check(vibd_channel *ch, vib_spectrum_header *h)
 {
     if (!ch->analysis.sensor[0] || !ch->registry || !h->has_diag)
         return;
+    if (ch->pool) {
+        cross_check_threaded(ch, h);
+        return;
+    }
     size_t n = vibd_channels_count(ch->registry);
     for (size_t i = 0; i < n; i++) {
         const vibd_channel *o = vibd_channels_at(ch->registry, i);
@@ -272,6 +412,28 @@ static void cross_check(vibd_channel *ch, vib_spectrum_header *h)
 static const vib_diag_verdict *verdict_of(const vib_diagnostics *d, size_t kind)
 {
     return kind == 0 ? &d->aliasing.v : kind == 1 ? &d->leakage.v : &d->gaps.v;
+}
+
+/* An error of the analysis: on one thread the channel's own error; under
+ * threads kept apart (w_errors, w_last_error: the worker writes them under
+ * the mutex while the main thread writes last_error) and merged in status. */
+static void analysis_error(vibd_channel *ch, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+static void analysis_error(vibd_channel *ch, const char *fmt, ...)
+{
+    char text[VIBD_TEXT_LEN];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    if (!ch->pool) {
+        vibd_channel_error(ch, "%s", text);
+        return;
+    }
+    memcpy(ch->w_last_error, text, sizeof text);
+    ch->w_errors++;
+    ch->w_error_t = vibd_clock_mono();
 }
 
 /* alert/<channel> for each diagnostic whose risk changed.  Rare: allocating
@@ -305,8 +467,8 @@ static void alerts(vibd_channel *ch, const vib_spectrum_header *h)
                               "risk", vib_risk_name(v->risk), "previous", vib_risk_name(prev),
                               "reasons", reasons ? reasons : json_array());
         if (!o) {
-            vibd_channel_error(ch, "channel %s: alert %s not published: out of memory",
-                               ch->name, kinds[k]);
+            analysis_error(ch, "channel %s: alert %s not published: out of memory", ch->name,
+                           kinds[k]);
             continue;
         }
         if (ch->pub) {
@@ -323,11 +485,11 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
     vibd_spectrum_slot *slot = &ch->hist[ch->hist_next];
     vib_error err;
     if (vib_spectrum_header_from_result(&slot->header, ch->an, res, ch->name, ch->unit, ch->seq,
-                                        ch->t_origin, &err) ||
+                                        ch->w_t_origin, &err) ||
         vib_spectrum_payload_encode(res->values, res->lines, slot->payload, ch->lines * 4,
                                     &err)) {
-        vibd_channel_error(ch, "channel %s: spectrum %llu not published: %s", ch->name,
-                           (unsigned long long)ch->seq, err.msg);
+        analysis_error(ch, "channel %s: spectrum %llu not published: %s", ch->name,
+                       (unsigned long long)ch->seq, err.msg);
         return;
     }
     cross_check(ch, &slot->header);
@@ -335,13 +497,61 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
     ch->hist_next = (ch->hist_next + 1) % ch->hist_cap;
     if (ch->hist_count < ch->hist_cap)
         ch->hist_count++;
-    if (ch->pub && vibd_publisher_spectrum(ch->pub, &slot->header, slot->payload,
-                                           res->lines * 4) == 0 && ch->arrived > 0) {
-        uint64_t us = vibd_latency_us(ch->arrived, vibd_clock_mono());
+    if (ch->pool)
+        snap_peaks(ch, &slot->header);
+    uint64_t us = 0;
+    if (ch->pub && vibd_publisher_spectrum_timed(ch->pub, &slot->header, slot->payload,
+                                                 res->lines * 4, ch->hbuf, ch->hbuf_cap,
+                                                 ch->w_arrived, &us) == 0 &&
+        ch->w_arrived > 0)
         vibd_latency_add(&ch->latency, us);
-        vibd_publisher_latency_add(ch->pub, us);
-    }
     alerts(ch, &slot->header);
+}
+
+/* The analysis of a push, as one thread always ran it. */
+static void run_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
+                     double t_origin, double arrived, vibd_publisher *pub, char *hbuf,
+                     size_t hcap)
+{
+    ch->w_t_origin = t_origin;
+    ch->w_arrived = arrived;
+    ch->hbuf = hbuf;
+    ch->hbuf_cap = hcap;
+    ch->pub = pub;
+    vib_analyzer_push(ch->an, x, count, stride, on_result, ch);
+    ch->pub = NULL;
+    if (ch->damping)
+        vibd_damping_track_push(ch->damping, x, count, stride, t_origin, pub);
+}
+
+static void run_gap(vibd_channel *ch, uint64_t positions, double t_origin, double arrived,
+                    vibd_publisher *pub, char *hbuf, size_t hcap)
+{
+    ch->w_t_origin = t_origin;
+    ch->w_arrived = arrived;
+    ch->hbuf = hbuf;
+    ch->hbuf_cap = hcap;
+    ch->pub = pub;
+    vib_analyzer_push_gap(ch->an, positions, on_result, ch);
+    ch->pub = NULL;
+    if (ch->damping)
+        vibd_damping_track_gap(ch->damping, positions);
+}
+
+/* Its worker: the one of a channel of the same sensor if any (rule 4 then
+ * sees the faster channel's peaks in stream order), else the least loaded. */
+static void assign_worker(vibd_channel *ch)
+{
+    int peer = -1;
+    if (ch->analysis.sensor[0] && ch->registry) {
+        size_t n = vibd_channels_count(ch->registry);
+        for (size_t i = 0; i < n && peer < 0; i++) {
+            const vibd_channel *o = vibd_channels_at(ch->registry, i);
+            if (o != ch && o->worker >= 0 && !strcmp(o->analysis.sensor, ch->analysis.sensor))
+                peer = o->worker;
+        }
+    }
+    ch->worker = vibd_workers_assign(ch->pool, peer);
 }
 
 void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
@@ -357,11 +567,20 @@ void vibd_channel_push(vibd_channel *ch, const double *x, size_t count, size_t s
         vibd_recorder_push(ch->rec, ch->rec_col, ch->fs, ch->unit,
                            vibd_channel_next_time(ch, &t) ? t : NAN, x, count, stride);
     }
-    ch->pub = pub;
-    vib_analyzer_push(ch->an, x, count, stride, on_result, ch);
-    ch->pub = NULL;
-    if (ch->damping)
-        vibd_damping_track_push(ch->damping, x, count, stride, ch->t_origin, pub);
+    if (ch->pool) {
+        if (ch->worker < 0)
+            assign_worker(ch);
+        vibd_workers_push(ch->pool, ch, x, count, stride, ch->t_origin, ch->arrived);
+        ch->pos += count;
+        return;
+    }
+    run_push(ch, x, count, stride, ch->t_origin, ch->arrived, pub, NULL, 0);
+}
+
+void vibd_channel_run_push(vibd_channel *ch, const double *x, size_t count, double t_origin,
+                           double arrived, vibd_publisher *pub, char *hbuf, size_t hcap)
+{
+    run_push(ch, x, count, 1, t_origin, arrived, pub, hbuf, hcap);
 }
 
 void vibd_channel_push_gap(vibd_channel *ch, uint64_t positions, vibd_publisher *pub)
@@ -380,11 +599,20 @@ void vibd_channel_push_gap(vibd_channel *ch, uint64_t positions, vibd_publisher 
     }
     if (ch->rec)
         vibd_recorder_gap(ch->rec, ch->rec_col, positions);
-    ch->pub = pub;
-    vib_analyzer_push_gap(ch->an, positions, on_result, ch);
-    ch->pub = NULL;
-    if (ch->damping)
-        vibd_damping_track_gap(ch->damping, positions);
+    if (ch->pool) {
+        if (ch->worker < 0)
+            assign_worker(ch);
+        vibd_workers_gap(ch->pool, ch, positions, ch->t_origin, ch->arrived);
+        ch->pos += positions;
+        return;
+    }
+    run_gap(ch, positions, ch->t_origin, ch->arrived, pub, NULL, 0);
+}
+
+void vibd_channel_run_gap(vibd_channel *ch, uint64_t positions, double t_origin,
+                          double arrived, vibd_publisher *pub, char *hbuf, size_t hcap)
+{
+    run_gap(ch, positions, t_origin, arrived, pub, hbuf, hcap);
 }
 
 void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples)
@@ -394,6 +622,19 @@ void vibd_channel_drop_no_analyzer(vibd_channel *ch, uint64_t samples)
 }
 
 void vibd_channel_reset(vibd_channel *ch)
+{
+    if (!ch->an)
+        return;
+    if (ch->pool) {   /* in order with the samples queued before it */
+        if (ch->worker < 0)
+            assign_worker(ch);
+        vibd_workers_reset(ch->pool, ch);
+        return;
+    }
+    vib_analyzer_reset(ch->an);
+}
+
+void vibd_channel_run_reset(vibd_channel *ch)
 {
     if (ch->an)
         vib_analyzer_reset(ch->an);
@@ -406,6 +647,8 @@ void vibd_channel_error(vibd_channel *ch, const char *fmt, ...)
     vsnprintf(ch->last_error, sizeof ch->last_error, fmt, ap);
     va_end(ap);
     ch->c.errors++;
+    if (ch->pool)
+        ch->error_t = vibd_clock_mono();
 }
 
 unsigned vibd_channel_history_count(const vibd_channel *ch) { return ch->hist_count; }
@@ -423,7 +666,17 @@ static int set_u64(json_t *o, const char *key, uint64_t v)
     return json_object_set_new(o, key, json_integer((json_int_t)v));
 }
 
-json_t *vibd_channel_list_json(const vibd_channel *ch)
+static json_t *list_json(const vibd_channel *ch);
+
+json_t *vibd_channel_list_json(vibd_channel *ch)
+{
+    vibd_channel_lock(ch);
+    json_t *o = list_json(ch);
+    vibd_channel_unlock(ch);
+    return o;
+}
+
+static json_t *list_json(const vibd_channel *ch)
 {
     char window[64], avg[32];
     vib_window_format(&ch->analysis.window, window, sizeof window);
@@ -458,7 +711,17 @@ static json_t *risk_json(const vibd_channel *ch)
                      vib_risk_name(ch->risk[1]), "gaps", vib_risk_name(ch->risk[2]));
 }
 
-json_t *vibd_channel_status_json(const vibd_channel *ch)
+static json_t *status_json(const vibd_channel *ch);
+
+json_t *vibd_channel_status_json(vibd_channel *ch)
+{
+    vibd_channel_lock(ch);
+    json_t *o = status_json(ch);
+    vibd_channel_unlock(ch);
+    return o;
+}
+
+static json_t *status_json(const vibd_channel *ch)
 {
     vib_analyzer_stats s = ch->c.before, now = {0};
     if (ch->an)
@@ -467,6 +730,9 @@ json_t *vibd_channel_status_json(const vibd_channel *ch)
     if (now.dft_checked && !(now.dft_max_rel_err <= max_err))
         max_err = now.dft_max_rel_err;
     uint64_t checked = s.dft_checked + now.dft_checked;
+    /* The later of the main thread's and the analysis' (under threads) */
+    const char *last_error = ch->w_errors && (!ch->last_error[0] || ch->w_error_t >= ch->error_t)
+                                 ? ch->w_last_error : ch->last_error;
     json_t *o = json_object(), *drop = json_object(), *dft = json_object();
     if (!o || !drop || !dft) {
         json_decref(o);
@@ -517,9 +783,9 @@ json_t *vibd_channel_status_json(const vibd_channel *ch)
            json_object_set_new(o, "last_restart",
                                ch->last_restart[0] ? json_string(ch->last_restart)
                                                    : json_null()) |
-           set_u64(o, "errors", ch->c.errors) |
-           json_object_set_new(o, "last_error",
-                               ch->last_error[0] ? json_string(ch->last_error) : json_null()) |
+           set_u64(o, "errors", ch->c.errors + ch->w_errors) |
+           json_object_set_new(o, "last_error", last_error[0] ? json_string(last_error)
+                                                              : json_null()) |
            json_object_set_new(o, "recording", ch->rec ? vibd_recorder_status_json(ch->rec,
                                                                                    ch->rec_col)
                                                        : json_null()) |

@@ -18,10 +18,20 @@
  * published; a change of risk of a diagnostic is published as
  * "alert/<channel>" and logged.  Damping (when on): a vibd_damping_track is
  * fed the same samples and gaps.  Recording (when on): its recorder gets
- * every pushed sample as calibrated, before analysis, and every gap. */
+ * every pushed sample as calibrated, before analysis, and every gap.
+ *
+ * Threads ([daemon] threads >= 2, workers.h): push, push_gap and reset
+ * enqueue the work for the channel's worker (recording stays on the calling
+ * thread, before); the worker runs vibd_channel_run_* under the channel's
+ * mutex.  Samples queued count as pending.  The calling (main) thread keeps
+ * the stream position itself (pos), so set_time and next_time never read the
+ * analyzer.  Everything the main thread reads of the analysis goes under
+ * vibd_channel_lock (status_json and list_json take it themselves). */
 #ifndef VIBD_CHANNEL_H
 #define VIBD_CHANNEL_H
 
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -72,6 +82,7 @@ typedef struct {
 #define VIBD_GAP_MAX_S 3600.0             /* a longer gap is pushed as this many seconds */
 
 struct vibd_channels;
+struct vibd_workers;
 
 typedef struct vibd_channel {
     char name[VIB_CHANNEL_NAME_MAX + 1];
@@ -103,6 +114,29 @@ typedef struct vibd_channel {
     double arrived;                   /* mono s: receipt of the ingest message being pushed
                                          (0: the samples came some other way) */
     vibd_latency latency;             /* arrived -> spectrum sent (latency.h) */
+
+    /* Threads (workers.h).  mu guards the analysis state (an, damping, hist,
+     * seq, risk, latency, c.alerts, the w_ fields) against the worker. */
+    pthread_mutex_t mu;
+    struct vibd_workers *pool;        /* NULL: analysed on the calling thread */
+    int worker;                       /* its worker; -1 until it first sends work */
+    uint64_t pos;                     /* threaded: stream position (samples + gaps) queued */
+    _Atomic uint64_t q_records, q_samples;   /* queued for the worker, not yet run */
+    /* Set by whoever analyses (under mu): the record's time base and receipt. */
+    double w_t_origin, w_arrived;
+    char *hbuf;                       /* the worker's header buffer (NULL: the publisher's) */
+    size_t hbuf_cap;
+    /* Errors met by the analysis (worker side), merged with last_error in status. */
+    uint64_t w_errors;
+    double w_error_t, error_t;        /* mono s of the last of each */
+    char w_last_error[VIBD_TEXT_LEN];
+    /* Rule 4 under threads: this channel's rate, sensor and latest peaks, read by
+     * other channels' workers under peaks_mu (a leaf lock). */
+    pthread_mutex_t peaks_mu;
+    double snap_fs;
+    char snap_sensor[VIB_DIAG_SENSOR_MAX + 1];
+    size_t snap_npeaks;
+    vib_peak snap_peaks[VIB_MAX_PEAKS];
 } vibd_channel;
 
 /* fs = 0: not known yet (the source will tell). */
@@ -160,12 +194,33 @@ void vibd_channel_error(vibd_channel *ch, const char *fmt, ...)
 unsigned vibd_channel_history_count(const vibd_channel *ch);
 const vibd_spectrum_slot *vibd_channel_history_at(const vibd_channel *ch, unsigned i);
 
-/* Samples waiting in the analyzer for their block; samples analysed. */
+/* Samples waiting for their block (in the analyzer or queued for the
+ * worker); samples analysed.  The caller holds the lock under threads. */
 uint64_t vibd_channel_pending(const vibd_channel *ch);
 uint64_t vibd_channel_analysed(const vibd_channel *ch);
 
-/* For the list and status replies; NULL when out of memory. */
-json_t *vibd_channel_list_json(const vibd_channel *ch);
-json_t *vibd_channel_status_json(const vibd_channel *ch);
+/* Threads: the channel's mutex (no-ops without one being needed: always
+ * taken, uncontended on one thread). */
+void vibd_channel_lock(vibd_channel *ch);
+void vibd_channel_unlock(vibd_channel *ch);
+/* Analysed and pending (queued included) together, under the lock. */
+void vibd_channel_counts(vibd_channel *ch, uint64_t *analysed, uint64_t *pending);
+/* Waits until the worker has run everything queued for ch (a no-op on one
+ * thread). */
+void vibd_channel_quiesce(vibd_channel *ch);
+
+/* The worker's side (workers.c), ch's mutex held: run one record as the
+ * single thread runs a push, a gap or a reset.  hbuf: the worker's header
+ * buffer of hcap bytes. */
+void vibd_channel_run_push(vibd_channel *ch, const double *x, size_t count, double t_origin,
+                           double arrived, vibd_publisher *pub, char *hbuf, size_t hcap);
+void vibd_channel_run_gap(vibd_channel *ch, uint64_t positions, double t_origin,
+                          double arrived, vibd_publisher *pub, char *hbuf, size_t hcap);
+void vibd_channel_run_reset(vibd_channel *ch);
+
+/* For the list and status replies (they take the lock); NULL when out of
+ * memory. */
+json_t *vibd_channel_list_json(vibd_channel *ch);
+json_t *vibd_channel_status_json(vibd_channel *ch);
 
 #endif

@@ -1,5 +1,6 @@
 #include "channels.h"
 
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,11 +11,21 @@
 /* A plain array searched linearly: at most VIBD_CHANNELS_MAX names, looked up
  * once per ingest message, not per sample. */
 struct vibd_channels {
+    pthread_mutex_t mu;            /* changes (main) against iteration (workers) */
+    struct vibd_workers *pool;
     size_t count;
     vibd_channel *items[VIBD_CHANNELS_MAX];
 };
 
-vibd_channels *vibd_channels_create(void) { return calloc(1, sizeof(vibd_channels)); }
+vibd_channels *vibd_channels_create(void)
+{
+    vibd_channels *r = calloc(1, sizeof(vibd_channels));
+    if (r && pthread_mutex_init(&r->mu, NULL)) {
+        free(r);
+        return NULL;
+    }
+    return r;
+}
 
 void vibd_channels_destroy(vibd_channels *r)
 {
@@ -22,8 +33,13 @@ void vibd_channels_destroy(vibd_channels *r)
         return;
     for (size_t i = 0; i < r->count; i++)
         vibd_channel_destroy(r->items[i]);
+    pthread_mutex_destroy(&r->mu);
     free(r);
 }
+
+void vibd_channels_set_workers(vibd_channels *r, struct vibd_workers *w) { r->pool = w; }
+void vibd_channels_lock(vibd_channels *r) { pthread_mutex_lock(&r->mu); }
+void vibd_channels_unlock(vibd_channels *r) { pthread_mutex_unlock(&r->mu); }
 
 size_t vibd_channels_count(const vibd_channels *r) { return r->count; }
 
@@ -46,15 +62,23 @@ static int add(vibd_channels *r, vibd_channel *ch, vib_error *err)
         return vib_fail(err, VIB_ERANGE, "channel %s: the daemon already has %d channels, the "
                         "most it keeps", ch->name, VIBD_CHANNELS_MAX);
     ch->registry = r;
+    ch->pool = r->pool;
+    pthread_mutex_lock(&r->mu);
     r->items[r->count++] = ch;
+    pthread_mutex_unlock(&r->mu);
     return VIB_OK;
 }
 
+/* Out of the registry first (no worker sees it any more), then destroyed
+ * (which waits for its queued work). */
 static void remove_at(vibd_channels *r, size_t i)
 {
-    vibd_channel_destroy(r->items[i]);
+    vibd_channel *ch = r->items[i];
+    pthread_mutex_lock(&r->mu);
     memmove(&r->items[i], &r->items[i + 1], (r->count - i - 1) * sizeof r->items[0]);
     r->count--;
+    pthread_mutex_unlock(&r->mu);
+    vibd_channel_destroy(ch);
 }
 
 vibd_channel *vibd_channels_for_stream(vibd_channels *r, const char *name, const char *source,
@@ -137,12 +161,15 @@ size_t vibd_channels_apply(vibd_channels *r, const vibd_config *old, const vibd_
                 memcpy(fresh->risk, ch->risk, sizeof fresh->risk);
                 fresh->c.alerts = ch->c.alerts;
                 fresh->registry = r;
+                fresh->pool = r->pool;
                 fresh->c.restarts = ch->c.restarts + 1;
                 snprintf(fresh->last_restart, sizeof fresh->last_restart,
                          "channel %s: settings changed in the config: started afresh", ch->name);
                 vibd_log(VIBD_LOG_INFO, "%s", fresh->last_restart);
-                vibd_channel_destroy(ch);
+                pthread_mutex_lock(&r->mu);
                 r->items[i] = fresh;
+                pthread_mutex_unlock(&r->mu);
+                vibd_channel_destroy(ch);
             } else {
                 rc = err.code;
             }

@@ -1,7 +1,11 @@
 /* The channel registry: lookup by name, the configured channels kept in step
  * with the config (at start and on SIGHUP), and channels created on demand
  * for ingest with the [analysis] defaults when auto_channels is on.  The
- * count is bounded (VIBD_CHANNELS_MAX); a full registry refuses new names. */
+ * count is bounded (VIBD_CHANNELS_MAX); a full registry refuses new names.
+ *
+ * Threads (workers.h): the main thread alone changes the registry, under its
+ * mutex; a worker iterates it (rule 4) under the same mutex.  The main thread
+ * reads it without (it is the only writer). */
 #ifndef VIBD_CHANNELS_H
 #define VIBD_CHANNELS_H
 
@@ -17,6 +21,12 @@ typedef struct vibd_channels vibd_channels;
 
 vibd_channels *vibd_channels_create(void);
 void vibd_channels_destroy(vibd_channels *r);
+
+/* Threads: the channels made or added from now on queue their work to w
+ * (NULL: analysis on the calling thread). */
+void vibd_channels_set_workers(vibd_channels *r, struct vibd_workers *w);
+void vibd_channels_lock(vibd_channels *r);
+void vibd_channels_unlock(vibd_channels *r);
 
 size_t vibd_channels_count(const vibd_channels *r);
 vibd_channel *vibd_channels_at(const vibd_channels *r, size_t i);   /* in creation order */

@@ -425,7 +425,7 @@ static const char *daemon_hint(interp *it, const vibd_ini_section *sec, const ch
     if (in_list(key, declaration_keys))
         return "a declaration of one channel: it belongs in a [channel] section";
     return "unknown key (keys of [daemon]: query, publish, ingest, recordings, auto_channels, "
-           "log_level)";
+           "log_level, threads)";
 }
 
 /* curve_secret_key_file and curve_clients_dir (both or neither: the files
@@ -493,6 +493,14 @@ static void do_daemon(interp *it, const vibd_ini_section *sec)
             }
         if (!ok)
             bad(it, sec, e, "not a log level (error, warning, info, debug)");
+    }
+    if ((e = take(it, sec, "threads"))) {
+        unsigned long long u;
+        if (vibd_value_uint(e->value, 0, VIBD_CONFIG_THREADS_MAX, &u, it->why, sizeof it->why))
+            bad(it, sec, e, "%s (analysis threads: 1 = the main thread, 0 = one per CPU)",
+                it->why);
+        else
+            d->threads = (unsigned)u;
     }
     daemon_security(it, sec, d);
     report_unused(it, sec, daemon_hint, NULL);
@@ -881,6 +889,7 @@ void vibd_config_defaults(vibd_config *cfg)
     snprintf(d->recordings, sizeof d->recordings, "recordings");
     d->auto_channels = true;
     d->log_level = VIBD_LOG_INFO;
+    d->threads = 1;
     vibd_analysis *a = &cfg->analysis;
     a->n = 4096;
     a->window = (vib_window_spec){VIB_WINDOW_HANN, 0.0, false};

@@ -28,6 +28,7 @@
 #define VIBD_CONFIG_MAX_LINE 198             /* bytes per line, newline excluded */
 #define VIBD_MAX_SOURCES 32
 #define VIBD_MAX_CHANNELS 256
+#define VIBD_CONFIG_THREADS_MAX 64            /* [daemon] threads */
 #define VIBD_NAME_MAX 31                     /* source and channel names: [A-Za-z0-9_.-] */
 #define VIBD_UNIT_MAX 31
 #define VIBD_TEXT_SIZE (VIBD_CONFIG_MAX_LINE + 1) /* any value fits: no truncation */
@@ -47,6 +48,9 @@ typedef struct {
     char recordings[VIBD_TEXT_SIZE]; /* the only directory replay may read */
     bool auto_channels;
     vibd_log_level log_level;
+    /* Analysis threads (daemon/workers.h): 1 = on the main thread, N >= 2 = N
+     * workers, 0 = one per online CPU.  Not applied on SIGHUP. */
+    unsigned threads;
     /* CURVE (both or neither; "" = off): the daemon's secret certificate and
      * the directory of the clients' public ones (daemon/zap.h). */
     char curve_secret_key_file[VIBD_TEXT_SIZE];

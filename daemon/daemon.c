@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <zmq.h>
 
@@ -12,6 +13,7 @@
 #include "ingest.h"
 #include "log.h"
 #include "recorders.h"
+#include "workers.h"
 #include "zsock.h"
 
 static void destroy_sources(vibd_daemon *d, size_t from)
@@ -41,6 +43,31 @@ static void bound_endpoint(void *sock, char *out)
 {
     if (vibd_zsock_last_endpoint(sock, out, VIBD_TEXT_SIZE))
         out[0] = 0;
+}
+
+/* threads = N: N >= 2 workers; 0: one per online CPU (1 CPU: the main
+ * thread); 1: the main thread, as before threads existed. */
+static int start_workers(vibd_daemon *d, vib_error *err)
+{
+    unsigned want = d->cfg->daemon.threads;
+    if (want == 0) {
+        long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+        want = cpus < 1 ? 1 : cpus > VIBD_THREADS_MAX ? VIBD_THREADS_MAX : (unsigned)cpus;
+    }
+    d->threads = want;
+    if (want < 2) {
+        d->threads = 1;
+        vibd_log(VIBD_LOG_INFO, "analysis on the main thread (threads = %u)",
+                 d->cfg->daemon.threads);
+        return VIB_OK;
+    }
+    d->workers = vibd_workers_create(want, d->pub, err);
+    if (!d->workers)
+        return err->code;
+    vibd_channels_set_workers(d->channels, d->workers);
+    vibd_log(VIBD_LOG_INFO, "analysis on %u worker threads (threads = %u), queues of %zu bytes",
+             want, d->cfg->daemon.threads, (size_t)VIBD_WORKER_QUEUE_BYTES);
+    return VIB_OK;
 }
 
 int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_error *err)
@@ -74,6 +101,10 @@ int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_er
     vibd_curve_bound();
     vibd_curve_log_exposure(dc, d->zap != NULL);
     d->nsources = 1;
+    if (start_workers(d, err)) {
+        vibd_daemon_stop(d);
+        return err->code ? err->code : VIB_ENOMEM;
+    }
     bound_endpoint(vibd_query_socket(d->query), d->endpoints[0]);
     snprintf(d->endpoints[1], VIBD_TEXT_SIZE, "%s", vibd_publisher_endpoint(d->pub));
     snprintf(d->endpoints[2], VIBD_TEXT_SIZE, "%s", dc->ingest);
@@ -104,6 +135,23 @@ static void keep_endpoints(vibd_daemon *d, vibd_config *next)
         vibd_log(VIBD_LOG_WARNING, "%s: %s", d->config_path, d->reload_note);
         memcpy(want[i], now[i], VIBD_TEXT_SIZE);
     }
+}
+
+/* The workers stay as started: moving channels between threads while they
+ * run is not worth it; a change needs a restart. */
+static void keep_threads(vibd_daemon *d, vibd_config *next)
+{
+    unsigned now = d->cfg->daemon.threads, want = next->daemon.threads;
+    if (now == want)
+        return;
+    char note[VIBD_TEXT_LEN];
+    snprintf(note, sizeof note, "[daemon] threads = %u: not applied on reload, still %u "
+             "(threads = %u; restart vibd to change it)", want, d->threads, now);
+    vibd_log(VIBD_LOG_WARNING, "%s: %s", d->config_path, note);
+    size_t used = strlen(d->reload_note);
+    snprintf(d->reload_note + used, sizeof d->reload_note - used, "%s%s", used ? "; " : "",
+             note);
+    next->daemon.threads = now;
 }
 
 /* CURVE on reload: the sockets stay what they were bound as (CURVE or not,
@@ -159,6 +207,7 @@ void vibd_daemon_reload(vibd_daemon *d)
         return;
     }
     keep_endpoints(d, d->next);
+    keep_threads(d, d->next);
     if (reload_curve(d, d->next))
         return;
     vibd_config *old = d->cfg;
@@ -168,6 +217,10 @@ void vibd_daemon_reload(vibd_daemon *d)
     /* Sources first (a stand-in costs nothing to remake), then the channels
      * compared setting by setting. */
     /* Replays run on: they belong to no section. */
+    /* Under threads: every queue run first, so that what is saved as analysed
+     * and pending is what the channels hold when they go or restart. */
+    for (size_t i = 0; d->workers && i < vibd_channels_count(d->channels); i++)
+        vibd_channel_quiesce(vibd_channels_at(d->channels, i));
     vibd_accounting_keep *acct = vibd_accounting_save(d);   /* counters carried over */
     vibd_source *replays[VIBD_REPLAYS_MAX];
     size_t nrep = d->nreplays;
@@ -187,14 +240,46 @@ void vibd_daemon_reload(vibd_daemon *d)
              failed ? " (some channels failed: see above)" : "");
 }
 
+/* After the workers have drained: every sample accounted for, in the log. */
+static void log_final_accounting(vibd_daemon *d)
+{
+    uint64_t in = 0, analysed = 0, pending = 0, dropped = 0;
+    for (size_t i = 0; i < vibd_channels_count(d->channels); i++) {
+        vibd_channel *ch = vibd_channels_at(d->channels, i);
+        uint64_t a, p;
+        vibd_channel_counts(ch, &a, &p);
+        in += ch->c.samples_in;
+        analysed += a;
+        pending += p;
+        dropped += ch->c.dropped_restart + ch->c.dropped_no_analyzer;
+    }
+    uint64_t records = 0, waits = 0;
+    double wait_s = 0;
+    vibd_workers_totals(d->workers, &records, &waits, &wait_s);
+    vibd_log(VIBD_LOG_INFO, "stopped: channels' samples_in %llu = analysed %llu + pending %llu "
+             "+ dropped %llu%s; %u analysis thread%s, %llu records run, %llu waits for a full "
+             "queue (%.3f s)", (unsigned long long)in, (unsigned long long)analysed,
+             (unsigned long long)pending, (unsigned long long)dropped,
+             in == analysed + pending + dropped ? "" : " (MISMATCH)", d->threads,
+             d->threads == 1 ? "" : "s", (unsigned long long)records,
+             (unsigned long long)waits, wait_s);
+}
+
 void vibd_daemon_stop(vibd_daemon *d)
 {
-    destroy_sources(d, 0);
+    destroy_sources(d, 0);   /* no more input */
+    if (d->workers) {
+        vibd_workers_stop(d->workers);   /* the queues drained, the threads joined */
+        log_final_accounting(d);
+    } else if (d->channels && d->threads) {
+        log_final_accounting(d);
+    }
     vibd_query_destroy(d->query);
     vibd_publisher_destroy(d->pub);
     vibd_recorders_destroy(d->recorders);   /* files finished (also on SIGTERM) */
     vibd_zap_destroy(d->zap);
     vibd_channels_destroy(d->channels);
+    vibd_workers_destroy(d->workers);
     if (d->zctx)
         zmq_ctx_term(d->zctx);   /* every socket has LINGER 0: returns at once */
     free(d->cfg);

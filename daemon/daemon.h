@@ -28,6 +28,8 @@ typedef struct vibd_daemon {
     vibd_publisher *pub;
     vibd_query *query;
     vibd_channels *channels;
+    struct vibd_workers *workers;      /* threads >= 2 (workers.h); NULL: the main thread */
+    unsigned threads;                  /* analysis threads in use: 1 = the main thread */
     struct vibd_recorders *recorders;  /* record = true (recorders.h) */
     vibd_source *sources[VIBD_DAEMON_SOURCES];
     size_t nsources;
@@ -45,9 +47,12 @@ typedef struct vibd_daemon {
 int vibd_daemon_start(vibd_daemon *d, const char *path, vibd_config *cfg, vib_error *err);
 
 /* SIGHUP: read the file again; a broken one is logged and refused (the old
- * configuration runs on).  Endpoint changes are not applied (logged). */
+ * configuration runs on).  Endpoint and threads changes are not applied
+ * (logged). */
 void vibd_daemon_reload(vibd_daemon *d);
 
+/* Sources closed first (no more input), then the workers drain their queues
+ * and are joined, then everything else goes. */
 void vibd_daemon_stop(vibd_daemon *d);
 
 /* Periodic work of the main loop's every turn (now: monotonic s): the

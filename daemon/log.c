@@ -1,14 +1,21 @@
 #include "log.h"
 
+#include <pthread.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
 #include "clock.h"
 
-static vibd_log_level threshold = VIBD_LOG_INFO;
-static bool journal;
+/* Threads (workers.h): the level is atomic (set by the main thread on reload,
+ * read by every thread); a line is one fprintf (stdio locks the stream for
+ * it, so lines never interleave); the rate limiters are updated under
+ * limit_mu, so one limiter may be used from several threads. */
+static _Atomic int threshold = VIBD_LOG_INFO;
+static bool journal;   /* set before any thread starts */
+static pthread_mutex_t limit_mu = PTHREAD_MUTEX_INITIALIZER;
 
 void vibd_log_init(void)
 {
@@ -16,9 +23,15 @@ void vibd_log_init(void)
     journal = js && *js;
 }
 
-void vibd_log_set_level(vibd_log_level level) { threshold = level; }
+void vibd_log_set_level(vibd_log_level level)
+{
+    atomic_store_explicit(&threshold, (int)level, memory_order_relaxed);
+}
 
-bool vibd_log_enabled(vibd_log_level level) { return level <= threshold; }
+bool vibd_log_enabled(vibd_log_level level)
+{
+    return (int)level <= atomic_load_explicit(&threshold, memory_order_relaxed);
+}
 
 static void emit(vibd_log_level level, const char *prefix, const char *fmt, va_list ap)
 {
@@ -53,12 +66,14 @@ void vibd_log_limited(vibd_log_limit *lim, vibd_log_level level, const char *fmt
     if (!vibd_log_enabled(level))
         return;
     double now = vibd_clock_mono();
+    pthread_mutex_lock(&limit_mu);
     if (lim->in_window == 0 || now - lim->window_start >= VIBD_LOG_WINDOW_S) {
         lim->window_start = now;
         lim->in_window = 0;
     }
     if (lim->in_window >= VIBD_LOG_BURST) {
         lim->suppressed++;
+        pthread_mutex_unlock(&limit_mu);
         return;
     }
     lim->in_window++;
@@ -70,4 +85,5 @@ void vibd_log_limited(vibd_log_limit *lim, vibd_log_level level, const char *fmt
     va_start(ap, fmt);
     emit(level, prefix, fmt, ap);
     va_end(ap);
+    pthread_mutex_unlock(&limit_mu);
 }

@@ -1,6 +1,7 @@
 /* vibd's entry point: arguments, then the main loop.
  *
- * One thread.  Each turn polls the query socket, CURVE's ZAP handler (zap.h)
+ * The main thread does all I/O; with [daemon] threads >= 2 the analysis runs
+ * on worker threads (workers.h), which take no signals.  Each turn polls the query socket, CURVE's ZAP handler (zap.h)
  * when CURVE is on, and every source's sockets
  * (zmq_poll) with a timeout that fits the next timer (status once a second,
  * source pacing) and at most VIBD_POLL_MAX_MS, so a signal that lands just
@@ -128,6 +129,7 @@ static int run(vibd_daemon *d)
 
 int main(int argc, char **argv)
 {
+    json_object_seed(0);   /* jansson's hash seed, before any thread (workers.h) */
     for (int i = 1; i < argc; i++)   /* vibd --proxy -c FILE: another program (proxy.h) */
         if (!strcmp(argv[i], "--proxy"))
             return vibd_proxy_main(argc, argv);

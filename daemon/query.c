@@ -311,19 +311,27 @@ static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
     case VIB_QUERY_STATUS:
         reply_ok(r, vibd_daemon_status_json(d), false);
         return;
+    /* The history and the damping track are the analysis' (a worker's under
+     * threads): read under the channel's lock. */
     case VIB_QUERY_SPECTRUM:
         if (!(ch = channel_or_error(r, d)))
             return;
+        vibd_channel_lock(ch);
         if (!vibd_channel_history_count(ch)) {
+            vibd_channel_unlock(ch);
             reply_error(r, "spectrum: channel '%s' has no spectrum yet (state %s)", ch->name,
                         vibd_channel_state_name(ch->state));
             return;
         }
         reply_spectra(r, ch, 1);
+        vibd_channel_unlock(ch);
         return;
     case VIB_QUERY_HISTORY:
-        if ((ch = channel_or_error(r, d)))
+        if ((ch = channel_or_error(r, d))) {
+            vibd_channel_lock(ch);
             reply_spectra(r, ch, req->count);
+            vibd_channel_unlock(ch);
+        }
         return;
     case VIB_QUERY_RESET:
         if (!(ch = channel_or_error(r, d)))
@@ -336,8 +344,11 @@ static void serve(reply *r, vibd_daemon *d, const void *buf, size_t len)
         serve_replay(r, d, req);
         return;
     case VIB_QUERY_DAMPING:
-        if ((ch = channel_or_error(r, d)))
+        if ((ch = channel_or_error(r, d))) {
+            vibd_channel_lock(ch);
             serve_damping(r, ch, req->signal);
+            vibd_channel_unlock(ch);
+        }
         return;
     case VIB_QUERY_CMD_COUNT:
         break;

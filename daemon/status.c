@@ -8,6 +8,7 @@
 #include "daemon.h"
 #include "msg_json.h"
 #include "recorders.h"
+#include "workers.h"
 
 static json_t *text_or_null(const char *s) { return s && s[0] ? json_string(s) : json_null(); }
 
@@ -26,12 +27,30 @@ json_t *vibd_daemon_list_json(const vibd_daemon *d)
     return o;
 }
 
+/* {"mode": "main" | "workers", "configured": threads =, "workers", "queue_bytes",
+ * "per_worker": [...]} (workers.h). */
+static json_t *threads_json(const vibd_daemon *d)
+{
+    json_t *o = d->workers ? vibd_workers_status_json(d->workers)
+                           : json_pack("{s:i, s:i, s:[]}", "workers", 0, "queue_bytes", 0,
+                                       "per_worker");
+    if (o && (json_object_set_new(o, "mode", json_string(d->workers ? "workers" : "main")) ||
+              json_object_set_new(o, "configured",
+                                  json_integer((json_int_t)d->cfg->daemon.threads)))) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
 json_t *vibd_daemon_status_json(const vibd_daemon *d)
 {
     vibd_query_stats qs;
     vibd_publisher_stats ps;
     vibd_query_stats_get(d->query, &qs);
     vibd_publisher_stats_get(d->pub, &ps);
+    static vibd_latency lat;   /* main thread only; 4 KiB: not on the stack */
+    vibd_publisher_latency_copy(d->pub, &lat);
     json_t *o = json_object(), *conf = json_object(), *ep = json_object(), *q = json_object(),
            *pub = json_object(), *src = json_array(), *chs = json_array();
     int bad = !o || !conf || !ep || !q || !pub || !src || !chs;
@@ -81,7 +100,8 @@ json_t *vibd_daemon_status_json(const vibd_daemon *d)
            json_object_set_new(o, "config", conf) | json_object_set_new(o, "endpoints", ep) |
            json_object_set_new(o, "query", q) | json_object_set_new(o, "publish", pub) |
            json_object_set_new(o, "sources", src) | json_object_set_new(o, "channels", chs) |
-           json_object_set_new(o, "latency_us", vibd_latency_json(vibd_publisher_latency(d->pub)));
+           json_object_set_new(o, "latency_us", vibd_latency_json(&lat)) |
+           json_object_set_new(o, "threads", threads_json(d));
     bad |= json_object_set_new(o, "curve", vibd_curve_status_json(d->zap));
     bad |= json_object_set_new(o, "recordings", vibd_recorders_status_json(d->recorders));
     if (bad) {

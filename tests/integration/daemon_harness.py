@@ -18,7 +18,8 @@ BUILD = os.path.join(ROOT, os.environ.get("VIB_BUILD", "build"))
 VIBD = os.path.join(BUILD, "vibd")
 VIBCTL = os.path.join(BUILD, "vibctl")
 WAIT_S = 10.0
-SANITIZER_MARKS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehavior")
+SANITIZER_MARKS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehavior",
+                   "ThreadSanitizer")
 
 
 def free_ports(n):
@@ -48,8 +49,15 @@ def wait_for(cond, what, timeout=WAIT_S, step=0.02):
         time.sleep(step)
 
 
+# VIBD_TEST_THREADS=N: every generated config gets [daemon] threads = N (the
+# daemon tests run with analysis worker threads; unset: the default, 1).
+TEST_THREADS = os.environ.get("VIBD_TEST_THREADS", "")
+
+
 def config_text(ports, analysis="", extra="", daemon_extra=""):
     q, p, i = ports
+    if TEST_THREADS and "threads" not in daemon_extra:
+        daemon_extra = f"threads = {TEST_THREADS}\n{daemon_extra}"
     return (f"[daemon]\nquery = tcp://127.0.0.1:{q}\npublish = tcp://127.0.0.1:{p}\n"
             f"ingest = tcp://127.0.0.1:{i}\nlog_level = debug\n{daemon_extra}\n"
             f"[analysis]\n{analysis}\n{extra}")

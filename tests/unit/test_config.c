@@ -244,6 +244,7 @@ static void test_defaults(void **state)
     assert_string_equal(c->daemon.recordings, "recordings");
     assert_true(c->daemon.auto_channels);
     assert_int_equal(c->daemon.log_level, VIBD_LOG_INFO);
+    assert_int_equal(c->daemon.threads, 1);
     assert_int_equal(c->analysis.n, 4096);
     assert_int_equal(c->analysis.window.kind, VIB_WINDOW_HANN);
     assert_false(c->analysis.window.symmetric);
@@ -605,14 +606,37 @@ static void test_section_key_limit(void **state)
     expect_problem(f, "t.conf:66: [daemon] k64: too many keys (at most 64 per section, 4096 in "
                       "all)");
     expect_problem(f, "t.conf:2: [daemon] k0: unknown key (keys of [daemon]: query, publish, "
-                      "ingest, recordings, auto_channels, log_level)");
+                      "ingest, recordings, auto_channels, log_level, threads)");
+}
+
+/* [daemon] threads: 0..64 (0 = one per CPU, 1 = the main thread). */
+static void test_threads(void **state)
+{
+    fixture *f = *state;
+    static const char *const good_values[] = {"0", "1", "2", "64"};
+    for (size_t i = 0; i < 4; i++) {
+        char text[64];
+        snprintf(text, sizeof text, "[daemon]\nthreads = %s\n", good_values[i]);
+        assert_int_equal(parse(f, text), VIB_OK);
+        assert_int_equal(f->cfg.daemon.threads, (unsigned)atoi(good_values[i]));
+    }
+    expect_only(state, "[daemon]\nthreads = 65\n",
+                "t.conf:2: [daemon] threads = 65: must be in [0, 64] (analysis threads: 1 = the "
+                "main thread, 0 = one per CPU)");
+    expect_only(state, "[daemon]\nthreads = -2\n",
+                "t.conf:2: [daemon] threads = -2: not an integer (analysis threads: 1 = the main "
+                "thread, 0 = one per CPU)");
+    expect_only(state, "[daemon]\nthreads = many\n",
+                "t.conf:2: [daemon] threads = many: not an integer (analysis threads: 1 = the "
+                "main thread, 0 = one per CPU)");
+    expect_only(state, "[analysis]\nthreads = 2\n", "t.conf:2: [analysis] threads: unknown key");
 }
 
 static void test_keys_bad(void **state)
 {
     expect_only(state, "[daemon]\nwhat = 1\n",
                 "t.conf:2: [daemon] what: unknown key (keys of [daemon]: query, publish, ingest, "
-                "recordings, auto_channels, log_level)");
+                "recordings, auto_channels, log_level, threads)");
     expect_only(state, "[daemon]\nwindow = hann\n",
                 "t.conf:2: [daemon] window: an analysis setting: it belongs in [analysis] or a "
                 "[channel]");
@@ -1003,6 +1027,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_collects_all, setup, teardown),
         cmocka_unit_test_setup_teardown(test_files, setup, teardown),
         cmocka_unit_test_setup_teardown(test_same, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_threads, setup, teardown),
         cmocka_unit_test_setup_teardown(test_to_analyzer, setup, teardown),
         cmocka_unit_test(test_name_valid),
     };
