@@ -65,9 +65,11 @@ struct vib_analyzer {
     unsigned char *real;           /* n: 1 where block[i] is a pushed sample, 0 a gap */
     size_t fill;
     size_t seen;                   /* block[0..seen-1] were in the previous block */
-    double *power;                 /* lines: the block's power-domain spectrum */
-    double *values;                /* lines: a result in the configured scaling */
-    double *avg_power;             /* lines: a result in the power domain (diagnostics) */
+    double *power;                 /* lines: the block's power-domain spectrum, until the
+                                      averager has it */
+    double *values;                /* lines: a result in the configured scaling, from the
+                                      averager's result: the same buffer as power, which is
+                                      free again by then (and until the next block) */
     const double *last_block;      /* the last transformed block as pushed: block or spare
                                       (diagnostics; NULL before the first) */
     vib_peak peaks[VIB_MAX_PEAKS];
@@ -146,9 +148,8 @@ vib_analyzer *vib_analyzer_create(const vib_analyzer_config *cfg, vib_error *err
                                              err);
         if (!an->diagnoser)
             goto fail;
-        an->avg_power = malloc(an->lines * sizeof *an->avg_power);
         an->spare = malloc(an->n * sizeof *an->spare);
-        if (!an->avg_power || !an->spare) {
+        if (!an->spare) {
             vib_fail(err, VIB_ENOMEM, "out of memory for diagnostics buffers of %zu samples",
                      an->n);
             goto fail;
@@ -156,9 +157,8 @@ vib_analyzer *vib_analyzer_create(const vib_analyzer_config *cfg, vib_error *err
     }
     an->block = malloc(an->n * sizeof *an->block);
     an->real = malloc(an->n);
-    an->power = malloc(an->lines * sizeof *an->power);
-    an->values = malloc(an->lines * sizeof *an->values);
-    if (!an->block || !an->real || !an->power || !an->values) {
+    an->power = an->values = malloc(an->lines * sizeof *an->power);
+    if (!an->block || !an->real || !an->power) {
         vib_fail(err, VIB_ENOMEM, "out of memory for analyzer buffers of %zu samples", an->n);
         goto fail;
     }
@@ -181,9 +181,7 @@ void vib_analyzer_destroy(vib_analyzer *an)
         vib_diagnoser_destroy(an->diagnoser);
     free(an->block);
     free(an->real);
-    free(an->power);
-    free(an->values);
-    free(an->avg_power);
+    free(an->power);   /* values is the same buffer */
     free(an->spare);
     free(an);
 }
@@ -202,8 +200,7 @@ static void gap_accounting_reset(vib_analyzer *an)
 static void report(vib_analyzer *an, const double *power, unsigned count, bool done,
                    vib_result_fn cb, void *ctx)
 {
-    if (an->diagnoser)
-        memcpy(an->avg_power, power, an->lines * sizeof *power);
+    /* power is the averager's: it stays as it is until the next block */
     vib_spectrum_values(an->spectrum, power, an->values);
     vib_analyzer_result res = {
         .values = an->values,
@@ -219,7 +216,7 @@ static void report(vib_analyzer *an, const double *power, unsigned count, bool d
                                 an->cfg.peak_floor_rel, an->peaks, an->cfg.peaks);
     if (an->diagnoser) {
         vib_diag_input in = {
-            .power = an->avg_power,
+            .power = power,
             .lines = an->lines,
             .peaks = an->peaks,
             .npeaks = res.npeaks,
@@ -303,6 +300,13 @@ static bool analyse_block(vib_analyzer *an, vib_result_fn cb, void *ctx)
         for (size_t i = 0; i < n; i++)
             missing += !isfinite(an->block[i]);
         if (missing == n || (double)missing > an->cfg.diag.max_missing * (double)n) {
+            skip_blocks(an, 1, missing);
+            return false;
+        }
+        if (vib_spectrum_gap_prepare(an->spectrum, NULL) != VIB_OK) {
+            /* the fit's arrays come at the first gap: without them the block
+             * cannot be used (never zero-filled), and that is counted */
+            an->stats.gap_fit_failures++;
             skip_blocks(an, 1, missing);
             return false;
         }

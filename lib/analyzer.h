@@ -9,7 +9,9 @@
  * transformed by the least-squares DFT over the samples present
  * (vib_spectrum_block_gapped); a block missing more is skipped and counted.
  * With diagnostics on, every result carries its vib_diagnostics.
- * Everything is allocated at create time: pushing allocates nothing.
+ * Everything is allocated at create time, but for the gap fit's arrays
+ * (vib_spectrum_gap_prepare), allocated once at the first gapped block:
+ * otherwise pushing allocates nothing.
  */
 #ifndef VIB_ANALYZER_H
 #define VIB_ANALYZER_H
@@ -53,6 +55,9 @@ typedef struct {
     uint64_t spectra;              /* results handed to the callback */
     uint64_t dft_checked;          /* transforms verified against FFTW */
     double dft_max_rel_err;        /* largest relative error seen by those checks */
+    uint64_t gap_fit_failures;     /* gapped blocks skipped (and counted in blocks_skipped)
+                                      because the gap fit's arrays, allocated at the first
+                                      gap, could not be */
 } vib_analyzer_stats;
 
 typedef struct {

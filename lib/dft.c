@@ -71,6 +71,65 @@ static void unit_root(uint64_t j, uint64_t n, double *re, double *im)
     *im = -sr;
 }
 
+/* The same roots from a table, for plan creation: unit_root() only ever takes
+ * cos and sin of pi/2 rho/n with rho = min(r, n - r), r = 4 j mod n, a
+ * multiple of g = gcd(4, n) in [0, n/2].  The table holds those n/(2g) + 1
+ * pairs, computed by the very expression unit_root() uses, so every root is
+ * bit for bit the one unit_root() gives, for a sincos per table entry rather
+ * than per root (a stage of size n needs ~n roots, the table n/8). */
+typedef struct {
+    uint64_t n, g;
+    double *c, *s;      /* [rho / g] = cos, sin(pi/2 rho / n) */
+} root_table;
+
+static int root_table_init(root_table *t, uint64_t n)
+{
+    t->n = n;
+    t->g = n % 4 == 0 ? 4 : n % 2 == 0 ? 2 : 1;
+    size_t len = (size_t)(n / (2 * t->g)) + 1;
+    t->c = malloc(2 * len * sizeof *t->c);
+    if (!t->c)
+        return -1;
+    t->s = t->c + len;
+    for (size_t i = 0; i < len; i++) {
+        double phi = M_PI_2 * (double)(i * t->g) / (double)n;
+        t->c[i] = cos(phi);
+        t->s[i] = sin(phi);
+    }
+    return 0;
+}
+
+static void root_table_free(root_table *t)
+{
+    free(t->c);
+    t->c = t->s = NULL;
+}
+
+/* unit_root(j, t->n, re, im), from the table. */
+static void table_root(const root_table *t, uint64_t j, double *re, double *im)
+{
+    uint64_t n = t->n;
+    j %= n;
+    uint64_t q = (4 * j) / n, r = (4 * j) % n;
+    double c, s;
+    if (2 * r <= n) {
+        c = t->c[r / t->g];
+        s = t->s[r / t->g];
+    } else {
+        c = t->s[(n - r) / t->g];
+        s = t->c[(n - r) / t->g];
+    }
+    double cr, sr;
+    switch (q) {
+    case 0: cr = c; sr = s; break;
+    case 1: cr = -s; sr = c; break;
+    case 2: cr = -c; sr = -s; break;
+    default: cr = s; sr = -c; break;
+    }
+    *re = cr;
+    *im = -sr;
+}
+
 /* ---- complex Stockham plan --------------------------------------------- */
 
 typedef struct {
@@ -156,6 +215,9 @@ static int cfft_init(cfft *f, size_t n)
      * a radix-2 stage last where the stride is largest */
     int *order = radix;
     size_t s = 1;
+    root_table roots;
+    if (root_table_init(&roots, n) != 0)
+        return -1;
     for (int i = 0; i < c; i++) {
         stage *st = &f->st[i];
         int r = order[i];
@@ -167,13 +229,14 @@ static int cfft_init(cfft *f, size_t n)
         st->wi = alloc_doubles((size_t)(r - 1) * m);
         f->nst = i + 1;
         if (!st->wr || !st->wi) {
+            root_table_free(&roots);
             cfft_free(f);
             return -1;
         }
         for (int t = 1; t < r; t++)
             for (size_t p = 0; p < m; p++)
-                unit_root((uint64_t)p * (uint64_t)t * s, n, &st->wr[(size_t)(t - 1) * m + p],
-                          &st->wi[(size_t)(t - 1) * m + p]);
+                table_root(&roots, (uint64_t)p * (uint64_t)t * s,
+                           &st->wr[(size_t)(t - 1) * m + p], &st->wi[(size_t)(t - 1) * m + p]);
         for (int q = 0; q < r && r <= MAX_RADIX; q++) {
             double re, im;
             unit_root((uint64_t)q, (uint64_t)r, &re, &im);
@@ -182,6 +245,7 @@ static int cfft_init(cfft *f, size_t n)
         }
         s *= (size_t)r;
     }
+    root_table_free(&roots);
     return 0;
 }
 
@@ -545,8 +609,14 @@ static bluestein *blu_create(size_t n, int isa)
         return NULL;
     }
     uint64_t n2 = 2 * (uint64_t)n;
+    root_table roots;
+    if (root_table_init(&roots, n2) != 0) {
+        blu_free(b);
+        return NULL;
+    }
     for (size_t k = 0; k < n; k++)
-        unit_root(((uint64_t)k * (uint64_t)k) % n2, n2, &b->chr[k], &b->chi[k]);
+        table_root(&roots, ((uint64_t)k * (uint64_t)k) % n2, &b->chr[k], &b->chi[k]);
+    root_table_free(&roots);
     memset(b->pr, 0, m * sizeof(double));
     memset(b->pi, 0, m * sizeof(double));
     double inv = 1.0 / (double)m;
@@ -664,7 +734,14 @@ vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
         goto oom;
     }
     size_t nc = p->nc;
-    p->ar = alloc_doubles(nc); p->ai = alloc_doubles(nc);
+    /* the gather of the real input into split arrays, where the first stage
+     * cannot read it interleaved itself */
+    if (!p->odd && (p->blu || !reads_interleaved(&p->fft))) {
+        p->ar = alloc_doubles(nc);
+        p->ai = alloc_doubles(nc);
+        if (!p->ar || !p->ai)
+            goto oom;
+    }
     /* br, bi, cr, ci in one arena, each starting 17 cache lines further
      * from a 4 KiB (and 64 KiB) boundary than the last: the Stockham stages
      * read and write at strides of n/r points, for powers of two a multiple
@@ -676,8 +753,6 @@ vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
     for (size_t k = 0; k < 4; k++)
         bufs[k] = (double *)((char *)p->arena + k * slot + k * 17 * 64);
     p->br = bufs[0]; p->bi = bufs[1]; p->cr = bufs[2]; p->ci = bufs[3];
-    if (!p->ar || !p->ai)
-        goto oom;
     if (p->odd) {
         if (!(p->zero = calloc(n, sizeof(double))))
             goto oom;
@@ -685,10 +760,12 @@ vib_dft *vib_dft_create_ex(size_t n, unsigned flags, vib_error *err)
         size_t q = n / 4 + 1;
         p->ur = alloc_doubles(q);
         p->ui = alloc_doubles(q);
-        if (!p->ur || !p->ui)
+        root_table roots = {0};
+        if (!p->ur || !p->ui || root_table_init(&roots, n) != 0)
             goto oom;
         for (size_t k = 0; k < q; k++)
-            unit_root(k, n, &p->ur[k], &p->ui[k]);
+            table_root(&roots, k, &p->ur[k], &p->ui[k]);
+        root_table_free(&roots);
     }
     describe(p);
     return p;

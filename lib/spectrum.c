@@ -91,7 +91,9 @@ struct vib_spectrum {
     double *work;      /* n: detrended, windowed block */
     double *a, *b;     /* lines each */
     double scale_inside, scale_edge;  /* c_k^2 -> power domain */
-    /* The gapped block (see vib_spectrum_block_gapped). */
+    /* The gapped block (see vib_spectrum_block_gapped), allocated at the first
+     * one (vib_spectrum_gap_prepare): most channels never see a gap. */
+    double *gap_mem;            /* one allocation holding the four arrays below */
     double *full_re, *full_im;  /* lines each: the transform of the window, F = r2c(w) */
     double *wm;                 /* n: window times mask */
     double *u_re, *u_im;        /* lines each: U = r2c(w m) */
@@ -107,12 +109,7 @@ void vib_spectrum_destroy(vib_spectrum *sp)
     free(sp->work);
     free(sp->a);
     free(sp->b);
-    free(sp->full_re);
-    free(sp->full_im);
-    free(sp->wm);
-    free(sp->u_re);
-    free(sp->u_im);
-    free(sp->mask);
+    free(sp->gap_mem);
     free(sp);
 }
 
@@ -153,14 +150,7 @@ vib_spectrum *vib_spectrum_create(const vib_spectrum_config *cfg, vib_error *err
     sp->work = malloc(n * sizeof *sp->work);
     sp->a = malloc(sp->lines * sizeof *sp->a);
     sp->b = malloc(sp->lines * sizeof *sp->b);
-    sp->full_re = malloc(sp->lines * sizeof *sp->full_re);
-    sp->full_im = malloc(sp->lines * sizeof *sp->full_im);
-    sp->wm = malloc(n * sizeof *sp->wm);
-    sp->u_re = malloc(sp->lines * sizeof *sp->u_re);
-    sp->u_im = malloc(sp->lines * sizeof *sp->u_im);
-    sp->mask = malloc(n);
-    if (!sp->window || !sp->work || !sp->a || !sp->b || !sp->full_re || !sp->full_im ||
-        !sp->wm || !sp->u_re || !sp->u_im || !sp->mask) {
+    if (!sp->window || !sp->work || !sp->a || !sp->b) {
         vib_fail(err, VIB_ENOMEM, "out of memory for a spectrum of %zu samples", n);
         vib_spectrum_destroy(sp);
         return NULL;
@@ -178,8 +168,6 @@ vib_spectrum *vib_spectrum_create(const vib_spectrum_config *cfg, vib_error *err
         vib_spectrum_destroy(sp);
         return NULL;
     }
-    /* The full window's normal matrices, for mapping gapped fits back. */
-    vib_dft_r2c(sp->plan, sp->window, sp->full_re, sp->full_im);
     double amp2 = ((double)n / s1) * ((double)n / s1);
     switch (cfg->scaling) {
     case VIB_SCALING_AMPLITUDE:
@@ -203,6 +191,29 @@ size_t vib_spectrum_lines(const vib_spectrum *sp) { return sp->lines; }
 double vib_spectrum_df(const vib_spectrum *sp) { return sp->df; }
 const double *vib_spectrum_window(const vib_spectrum *sp) { return sp->window; }
 const vib_window_props *vib_spectrum_window_props(const vib_spectrum *sp) { return &sp->props; }
+
+int vib_spectrum_gap_prepare(vib_spectrum *sp, vib_error *err)
+{
+    if (sp->gap_mem)
+        return VIB_OK;
+    size_t n = sp->cfg.n, lines = sp->lines;
+    /* full_re, full_im, u_re, u_im (lines each), wm (n), then mask (n bytes) */
+    size_t doubles = 4 * lines + n + (n + sizeof(double) - 1) / sizeof(double);
+    double *mem = malloc(doubles * sizeof *mem);
+    if (!mem)
+        return vib_fail(err, VIB_ENOMEM, "out of memory for the gap fit of a spectrum of %zu "
+                        "samples", n);
+    sp->gap_mem = mem;
+    sp->full_re = mem;
+    sp->full_im = mem + lines;
+    sp->u_re = mem + 2 * lines;
+    sp->u_im = mem + 3 * lines;
+    sp->wm = mem + 4 * lines;
+    sp->mask = (unsigned char *)(mem + 4 * lines + n);
+    /* The full window's normal matrices, for mapping gapped fits back. */
+    vib_dft_r2c(sp->plan, sp->window, sp->full_re, sp->full_im);
+    return VIB_OK;
+}
 
 /* The per-block loops, written so that the compiler vectorises them at -O2
  * (restrict parameters, a main loop over a multiple of 4, not inlined: once
@@ -279,6 +290,16 @@ void vib_spectrum_block_gapped(vib_spectrum *sp, const double *x, double *power,
 {
     size_t n = sp->cfg.n;
     const double *w = sp->window;
+    if (vib_spectrum_gap_prepare(sp, NULL) != VIB_OK) {
+        /* No memory for the fit: nothing can be said about the block. */
+        for (size_t k = 0; k < sp->lines; k++)
+            power[k] = NAN;
+        if (info) {
+            info->missing = n;
+            info->energy_lost = 1;
+        }
+        return;
+    }
     size_t missing = 0;
     double lost2 = 0;
     for (size_t i = 0; i < n; i++) {

@@ -73,12 +73,20 @@ typedef struct {
  * window's normal matrix, so that with nothing missing the result is exactly
  * vib_spectrum_block's.  A line whose normal matrix is nearly singular (a
  * long gap, the lowest lines) is regularised: its smallest eigenvalue is
- * floored at 1% of sum(w).  Two transforms; no allocation.  info may be NULL.
+ * floored at 1% of sum(w).  Two transforms.  info may be NULL.  The fit's
+ * work arrays (~5 n doubles) are allocated at the first gapped block
+ * (vib_spectrum_gap_prepare does it ahead, and says when it cannot); should
+ * that allocation fail, power is all NaN and info says everything is missing.
  * Afterwards vib_spectrum_last gives w*mask*(x - trend) (0 where missing) and
  * its transform, the right-hand sides.  docs/gaps.md gives the method and its
  * limits. */
 void vib_spectrum_block_gapped(vib_spectrum *sp, const double *x, double *power,
                                vib_gap_info *info);
+
+/* Allocates (once) what vib_spectrum_block_gapped needs, so that a caller
+ * can tell an allocation failure from a fit: VIB_OK, or VIB_ENOMEM with err
+ * filled.  Blocks without gaps never need it. */
+int vib_spectrum_gap_prepare(vib_spectrum *sp, vib_error *err);
 
 /* The last block's transform input (detrended, windowed; n values) and its
  * least-squares coefficients (lines values each), valid until the next block:

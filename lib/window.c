@@ -217,6 +217,12 @@ int vib_window_fill(const vib_window_spec *spec, size_t n, double *w, vib_error 
     double a[MAX_COSINE_TERMS] = {0};
     int terms = cosine_terms(spec->kind, a);
     for (size_t i = 0; i < n; i++) {
+        /* cos_of_fraction reduces k i and k (period - i) to the same
+         * fraction: w[i] = w[period - i] exactly, computed once */
+        if (i > period / 2 && period - i < i) {
+            w[i] = w[period - i];
+            continue;
+        }
         double sum = a[0];
         for (int k = 1; k < terms; k++) {
             double c = cos_of_fraction((size_t)k * i, period);
@@ -227,43 +233,279 @@ int vib_window_fill(const vib_window_spec *spec, size_t n, double *w, vib_error 
     return VIB_OK;
 }
 
-/* |W(f)| = |sum w[i] exp(-2 pi i f i / n)| at f in bins, summed directly. */
-static double dtft_magnitude(const double *w, size_t n, double bins)
+/* ---- the response at one frequency, summed directly --------------------
+ *
+ * W(f) = sum w[j] exp(-2 pi i f j / n) at f in bins, with (for the searches
+ * below) the sums S_p = sum u_j^p w[j] exp(-2 pi i f j / n), u_j = j - (n-1)/2,
+ * from which the derivatives of |W|^2 in f follow (see power_at).
+ *
+ * The phasor exp(-2 pi i f j / n) is carried by rotation in independent
+ * lanes (lane l takes the samples j = l mod lanes, rotated by lanes f per
+ * step; chains of 4 or 8 lanes, one vector each): the chains are independent,
+ * so the loop runs at the throughput of the multiply-adds rather than at the
+ * latency of one rotation.  Every SPAN steps of a lane the lanes are anchored
+ * afresh from the exact phase (cos/sin of 2 pi fmod(f j, n) / n): the
+ * rotation's rounding stays ~SPAN eps, as with the single chain of 256
+ * samples this replaced.  Compiled for the baseline ISA, AVX2 and AVX-512
+ * (picked at run time); all give the same numbers to rounding. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef double v4 __attribute__((vector_size(32)));
+#define CHAINS 4
+#define LANES (4 * CHAINS)
+#define SPAN 256
+#define INLINE static inline __attribute__((always_inline))
+
+typedef struct {
+    double re[3], im[3];   /* S_0, S_1, S_2 (as many as asked for); order SUM_ORDER:
+                              S_0 and, in re[1], sum w[j] */
+} dtft_sums;
+#define SUM_ORDER (-1)
+
+/* cos and sin of 2 pi f j / n, the phase reduced exactly first. */
+static void phase_cs(double f, double j, double n, double *c, double *s)
 {
-    /* exp(-2 pi i f j / n) by rotation, anchored afresh from the exact phase
-     * every RESYNC samples: the recurrence's rounding stays ~RESYNC eps, and
-     * cos/sin run once per RESYNC samples instead of twice per sample (peak
-     * finders tabulate ~200 responses per window: this makes them cheap). */
-    enum { RESYNC = 256 };
-    double f = fmod(bins, (double)n);   /* f j mod n keeps phases small for large n */
-    double step = 2 * M_PI * f / (double)n;
-    double cs = cos(step), sn = sin(step);
-    double re = 0, im = 0;
-    for (size_t j0 = 0; j0 < n; j0 += RESYNC) {
-        double phase = 2 * M_PI * fmod(f * (double)j0, (double)n) / (double)n;
-        double c = cos(phase), s = sin(phase);
-        size_t end = j0 + RESYNC < n ? j0 + RESYNC : n;
-        for (size_t j = j0; j < end; j++) {
-            re += w[j] * c;
-            im -= w[j] * s;
-            double c_next = c * cs - s * sn;
-            s = s * cs + c * sn;
-            c = c_next;
-        }
-    }
-    return hypot(re, im);
+    double phase = 2 * M_PI * fmod(f * j, n) / n;
+    *c = cos(phase);
+    *s = sin(phase);
 }
 
+#define UNROLL _Pragma("GCC unroll 4")
+
+/* The kernel, written once for a vector type VT of VW doubles (HSUM adds a
+ * VT's lanes in a fixed order) and instantiated for 4 and 8 lanes. */
+#define DEFINE_DTFT_BODY(NAME, VT, VW, HSUM) \
+INLINE void NAME(const double *w, size_t n, double bins, int order, dtft_sums *out) \
+{ \
+    /* the more sums, the fewer chains: their accumulators and phasors stay in \
+     * registers (16 vectors without AVX-512) */ \
+    const int chains = order >= 1 ? 2 : CHAINS, lanes = VW * chains; \
+    const double nd = (double)n, f = fmod(bins, nd), centre = 0.5 * (nd - 1); \
+    /* lane l = VW k + i starts at the phase of l = (VW k) + i */ \
+    double c1[VW], s1[VW], c4[CHAINS], s4[CHAINS]; \
+    for (int i = 0; i < VW; i++) \
+        phase_cs(f, i, nd, &c1[i], &s1[i]); \
+    for (int k = 0; k < chains; k++) \
+        phase_cs(f, (double)(VW * k), nd, &c4[k], &s4[k]); \
+    VT oc[CHAINS], os[CHAINS]; \
+    for (int k = 0; k < chains; k++) \
+        for (int i = 0; i < VW; i++) { \
+            oc[k][i] = c4[k] * c1[i] - s4[k] * s1[i]; \
+            os[k][i] = s4[k] * c1[i] + c4[k] * s1[i]; \
+        } \
+    double cs, sn; \
+    phase_cs(f, lanes, nd, &cs, &sn); \
+    VT re0[CHAINS], im0[CHAINS], re1[CHAINS], im1[CHAINS], re2[CHAINS], im2[CHAINS], u[CHAINS]; \
+    UNROLL \
+    for (int k = 0; k < chains; k++) { \
+        re0[k] = im0[k] = re1[k] = im1[k] = re2[k] = im2[k] = (VT){0}; \
+        for (int i = 0; i < VW; i++) \
+            u[k][i] = (double)(VW * k + i) - centre; \
+    } \
+    /* the last n % lanes samples, lane by lane, summed apart */ \
+    double tail[6] = {0, 0, 0, 0, 0, 0}; \
+    for (size_t j0 = 0; j0 < n; j0 += (size_t)lanes * SPAN) { \
+        double ac, as; \
+        phase_cs(f, (double)j0, nd, &ac, &as); \
+        VT c[CHAINS], s[CHAINS]; \
+        UNROLL \
+        for (int k = 0; k < chains; k++) { \
+            c[k] = ac * oc[k] - as * os[k]; \
+            s[k] = as * oc[k] + ac * os[k]; \
+        } \
+        size_t end = j0 + (size_t)lanes * SPAN < n ? j0 + (size_t)lanes * SPAN : n, j = j0; \
+        for (; j + (size_t)lanes <= end; j += (size_t)lanes) { \
+            UNROLL \
+            for (int k = 0; k < chains; k++) { \
+                VT x; \
+                memcpy(&x, w + j + VW * k, sizeof x); \
+                VT xc = x * c[k], xs = x * s[k]; \
+                re0[k] += xc; \
+                im0[k] -= xs; \
+                if (order == SUM_ORDER) \
+                    re1[k] += x; \
+                if (order >= 1) { \
+                    re1[k] += u[k] * xc; \
+                    im1[k] -= u[k] * xs; \
+                } \
+                if (order >= 2) { \
+                    VT uu = u[k] * u[k]; \
+                    re2[k] += uu * xc; \
+                    im2[k] -= uu * xs; \
+                } \
+                if (order >= 1) \
+                    u[k] += (double)lanes; \
+                VT cn = c[k] * cs - s[k] * sn; \
+                s[k] = s[k] * cs + c[k] * sn; \
+                c[k] = cn; \
+            } \
+        } \
+        if (j < end) { \
+            double cl[8 * CHAINS], sl[8 * CHAINS]; \
+            memcpy(cl, c, (size_t)chains * sizeof c[0]); \
+            memcpy(sl, s, (size_t)chains * sizeof s[0]); \
+            for (int l = 0; j < end; j++, l++) { \
+                double x = w[j], xc = x * cl[l], xs = x * sl[l], uj = (double)j - centre; \
+                tail[0] += xc; \
+                tail[1] -= xs; \
+                if (order == SUM_ORDER) \
+                    tail[2] += x; \
+                if (order >= 1) { \
+                    tail[2] += uj * xc; \
+                    tail[3] -= uj * xs; \
+                } \
+                if (order >= 2) { \
+                    tail[4] += uj * uj * xc; \
+                    tail[5] -= uj * uj * xs; \
+                } \
+            } \
+        } \
+    } \
+    VT r0 = re0[0], i0 = im0[0], r1 = re1[0], i1 = im1[0], r2 = re2[0], i2 = im2[0]; \
+    UNROLL \
+    for (int k = 1; k < chains; k++) { \
+        r0 += re0[k], i0 += im0[k]; \
+        r1 += re1[k], i1 += im1[k]; \
+        r2 += re2[k], i2 += im2[k]; \
+    } \
+    out->re[0] = HSUM(r0) + tail[0]; \
+    out->im[0] = HSUM(i0) + tail[1]; \
+    out->re[1] = HSUM(r1) + tail[2]; \
+    out->im[1] = HSUM(i1) + tail[3]; \
+    out->re[2] = HSUM(r2) + tail[4]; \
+    out->im[2] = HSUM(i2) + tail[5]; \
+}
+
+#define HSUM4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
+#define HSUM8(v) ((((v)[0] + (v)[1]) + ((v)[2] + (v)[3])) + (((v)[4] + (v)[5]) + ((v)[6] + (v)[7])))
+typedef double v8 __attribute__((vector_size(64)));
+DEFINE_DTFT_BODY(dtft_body, v4, 4, HSUM4)
+DEFINE_DTFT_BODY(dtft_body8, v8, 8, HSUM8)
+
+#define TARGET_AVX2 __attribute__((target("avx2,fma"), optimize("fp-contract=fast")))
+TARGET_AVX2 static void dtfts_avx2(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, SUM_ORDER, o); }
+TARGET_AVX2 static void dtft0_avx2(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 0, o); }
+TARGET_AVX2 static void dtft1_avx2(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 1, o); }
+TARGET_AVX2 static void dtft2_avx2(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 2, o); }
+#define TARGET_AVX512                                                                            \
+    __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"), optimize("fp-contract=fast")))
+TARGET_AVX512 static void dtfts_avx512(const double *w, size_t n, double f, dtft_sums *o) { dtft_body8(w, n, f, SUM_ORDER, o); }
+TARGET_AVX512 static void dtft0_avx512(const double *w, size_t n, double f, dtft_sums *o) { dtft_body8(w, n, f, 0, o); }
+TARGET_AVX512 static void dtft1_avx512(const double *w, size_t n, double f, dtft_sums *o) { dtft_body8(w, n, f, 1, o); }
+TARGET_AVX512 static void dtft2_avx512(const double *w, size_t n, double f, dtft_sums *o) { dtft_body8(w, n, f, 2, o); }
+static void dtfts_portable(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, SUM_ORDER, o); }
+static void dtft0_portable(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 0, o); }
+static void dtft1_portable(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 1, o); }
+static void dtft2_portable(const double *w, size_t n, double f, dtft_sums *o) { dtft_body(w, n, f, 2, o); }
+
+enum { ISA_PORTABLE, ISA_AVX2, ISA_AVX512 };
+
+/* The best of the compiled paths this CPU runs, at most max_isa. */
+static int best_isa(int max_isa)
+{
+    __builtin_cpu_init();
+    if (max_isa >= ISA_AVX512 && __builtin_cpu_supports("avx512f") &&
+        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("fma"))
+        return ISA_AVX512;
+    if (max_isa >= ISA_AVX2 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+        return ISA_AVX2;
+    return ISA_PORTABLE;
+}
+
+typedef void (*dtft_fn)(const double *, size_t, double, dtft_sums *);
+
+/* S_0 .. S_order at f bins (SUM_ORDER: S_0 and sum w), by path isa. */
+static void dtft_sums_isa(const double *w, size_t n, double bins, int order, int isa,
+                          dtft_sums *out)
+{
+    static const dtft_fn fns[3][4] = {
+        {dtfts_portable, dtft0_portable, dtft1_portable, dtft2_portable},
+        {dtfts_avx2, dtft0_avx2, dtft1_avx2, dtft2_avx2},
+        {dtfts_avx512, dtft0_avx512, dtft1_avx512, dtft2_avx512},
+    };
+    fns[isa][order + 1](w, n, bins, out);
+}
+
+static void dtft_sums_at(const double *w, size_t n, double bins, int order, dtft_sums *out)
+{
+    dtft_sums_isa(w, n, bins, order, best_isa(ISA_AVX512), out);
+}
+
+/* |W(f)| at f in bins. */
+static double dtft_magnitude(const double *w, size_t n, double bins)
+{
+    dtft_sums s;
+    dtft_sums_at(w, n, bins, 0, &s);
+    return hypot(s.re[0], s.im[0]);
+}
+
+/* P(f) = |W(f)|^2 and (order >= 1) dP/df, (order 2) d2P/df2, f in bins.  With
+ * V(f) = sum w[j] exp(-i t f u_j) (t = 2 pi / n; |V| = |W|, V a unit phase
+ * away from W, which cancels below): V' = -i t S_1, V'' = -t^2 S_2 (up to that
+ * phase), so P' = 2 Re(conj(V) V') = 2 t Im(conj(S_0) S_1) and
+ * P'' = 2 (|V'|^2 + Re(conj(V) V'')) = 2 t^2 (|S_1|^2 - Re(conj(S_0) S_2)).
+ * The centred u keeps S_1 free of the (n-1)/2 S_0 that would cancel in P'.
+ * noise: |P'| at most this is rounding, from a rounding of sigma = 64 eps
+ * sum|w| in S_0 (n/2 sigma in S_1): at an exact null or top P' reads flat. */
+typedef struct {
+    const double *w;
+    size_t n;
+    double sigma;
+} response_ctx;
+
+typedef struct {
+    double p, d1, d2, noise;
+} power_derivs;
+
+static power_derivs power_at(const response_ctx *rc, double bins, int order)
+{
+    dtft_sums s;
+    dtft_sums_at(rc->w, rc->n, bins, order, &s);
+    double t = 2 * M_PI / (double)rc->n;
+    power_derivs r = {s.re[0] * s.re[0] + s.im[0] * s.im[0], 0, 0, 0};
+    if (order >= 1) {
+        double a1 = sqrt(s.re[1] * s.re[1] + s.im[1] * s.im[1]);
+        r.d1 = 2 * t * (s.re[0] * s.im[1] - s.im[0] * s.re[1]);
+        r.noise = 2 * t * rc->sigma * (a1 + 0.5 * (double)rc->n * sqrt(r.p));
+    }
+    if (order >= 2)
+        r.d2 = 2 * t * t *
+               (s.re[1] * s.re[1] + s.im[1] * s.im[1] - (s.re[0] * s.re[2] + s.im[0] * s.im[2]));
+    return r;
+}
+
+/* |W(f)| / sum w: the sum is taken in the same lanes and order as W, so that
+ * the response at 0 is 1 exactly (the phasors are exactly 1 there). */
 double vib_window_response(const double *w, size_t n, double bins)
 {
-    double s1 = 0;
-    for (size_t i = 0; i < n; i++)
-        s1 += w[i];
-    return dtft_magnitude(w, n, bins) / fabs(s1);
+    dtft_sums s;
+    dtft_sums_at(w, n, bins, SUM_ORDER, &s);
+    return hypot(s.re[0], s.im[0]) / fabs(s.re[1]);
+}
+
+double vib_window_response_isa(const double *w, size_t n, double bins, int isa)
+{
+    dtft_sums s;
+    dtft_sums_isa(w, n, bins, SUM_ORDER, best_isa(isa < 0 ? 0 : isa > 2 ? 2 : isa), &s);
+    return hypot(s.re[0], s.im[0]) / fabs(s.re[1]);
+}
+
+void vib_window_response_many(const double *w, size_t n, const double *bins, size_t count,
+                              double *out)
+{
+    if (count == 0)
+        return;
+    dtft_sums s;
+    dtft_sums_at(w, n, bins[0], SUM_ORDER, &s);
+    double s1 = fabs(s.re[1]);
+    out[0] = hypot(s.re[0], s.im[0]) / s1;
+    for (size_t i = 1; i < count; i++)
+        out[i] = dtft_magnitude(w, n, bins[i]) / s1;
 }
 
 /* Golden-section search for the extremum of |W| on [lo, hi]; sign = +1 finds
- * the maximum, -1 the minimum.  Returns the location; *value gets |W| there. */
+ * the maximum, -1 the minimum.  Returns the location; *value gets |W| there.
+ * The fallback of extremum() where the slopes do not bracket one. */
 static double golden_extremum(const double *w, size_t n, double lo, double hi, double sign,
                               double *value)
 {
@@ -286,16 +528,75 @@ static double golden_extremum(const double *w, size_t n, double lo, double hi, d
     return x;
 }
 
-/* Where |W| falls through level between lo (above) and hi (below): bisection,
- * which needs nothing but the bracket. */
-static double crossing(const double *w, size_t n, double lo, double hi, double level)
+/* The extremum of |W| on [lo, hi] (sign +1: maximum, -1: minimum), as
+ * golden_extremum finds it, but by Newton's method on dP/df = 0 (P = |W|^2,
+ * with its exact first and second derivatives), kept inside the bracket the
+ * slopes' signs give and bisecting where a step would leave it: a handful of
+ * sums instead of ~50.  An end where P is flat (to rounding: an exact null at
+ * a grid point, as the cosine windows have at whole bins) and better than the
+ * other end and the middle is the extremum.  Anything else (no bracket, both
+ * ends flat) goes to golden-section search as before. */
+static double extremum(const response_ctx *rc, double lo, double hi, double sign, double *value)
 {
-    for (int it = 0; it < 200 && hi - lo > 1e-13 * (1 + hi); it++) {
-        double mid = 0.5 * (lo + hi);
-        if (dtft_magnitude(w, n, mid) > level)
-            lo = mid;
+    power_derivs at_lo = power_at(rc, lo, 1), at_hi = power_at(rc, hi, 1);
+    bool flat_lo = fabs(at_lo.d1) <= at_lo.noise, flat_hi = fabs(at_hi.d1) <= at_hi.noise;
+    bool up_lo = !flat_lo && sign * at_lo.d1 > 0, down_hi = !flat_hi && sign * at_hi.d1 < 0;
+    if (flat_lo != flat_hi && (flat_lo ? down_hi : up_lo)) {
+        double mid = power_at(rc, 0.5 * (lo + hi), 0).p;
+        double p_end = flat_lo ? at_lo.p : at_hi.p, p_other = flat_lo ? at_hi.p : at_lo.p;
+        if (sign * p_end >= sign * mid && sign * p_end >= sign * p_other) {
+            *value = sqrt(p_end);
+            return flat_lo ? lo : hi;
+        }
+        /* the flat end is the other kind of extremum (a sidelobe's search
+         * starts at the null before it): it bounds the bracket all the same */
+        up_lo = down_hi = true;
+    }
+    if (!(up_lo && down_hi))
+        return golden_extremum(rc->w, rc->n, lo, hi, sign, value);
+    double a = lo, b = hi, x = 0.5 * (lo + hi);
+    double best_x = sign * at_lo.p >= sign * at_hi.p ? lo : hi;
+    double best_p = best_x == lo ? at_lo.p : at_hi.p;
+    for (int it = 0; it < 100; it++) {
+        power_derivs at = power_at(rc, x, 2);
+        if (sign * at.p >= sign * best_p)
+            best_p = at.p, best_x = x;
+        if (sign * at.d1 > 0)
+            a = x;
         else
-            hi = mid;
+            b = x;
+        double next = x - at.d1 / at.d2;
+        /* Newton only where the curvature has the extremum's sign */
+        if (!(sign * at.d2 < 0) || !(next > a && next < b))
+            next = 0.5 * (a + b);
+        double tol = 1e-13 * (1 + fabs(x));
+        if (fabs(next - x) <= tol || b - a <= tol)
+            break;
+        x = next;
+    }
+    *value = sqrt(best_p);
+    return best_x;
+}
+
+/* Where |W| falls through level between lo (above) and hi (below): Newton's
+ * method on P = |W|^2 - level^2 within the bracket, bisecting where a step
+ * would leave it. */
+static double crossing(const response_ctx *rc, double lo, double hi, double level)
+{
+    double target = level * level, x = 0.5 * (lo + hi);
+    for (int it = 0; it < 200 && hi - lo > 1e-13 * (1 + hi); it++) {
+        power_derivs at = power_at(rc, x, 1);
+        double g = at.p - target;
+        if (g > 0)
+            lo = x;
+        else
+            hi = x;
+        double next = at.d1 != 0 ? x - g / at.d1 : lo;
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (fabs(next - x) <= 1e-14 * (1 + fabs(x)))
+            return next;
+        x = next;
     }
     return 0.5 * (lo + hi);
 }
@@ -321,8 +622,8 @@ static size_t padding_factor(size_t n)
  * Im(conj(W) T) with T the transform of i w[i].  Knowing the slope's sign finds
  * a minimum or maximum even where a ripple is too shallow or too narrow to show
  * in the magnitudes, as on the exponential window. */
-static int response_grid(const double *w, size_t n, size_t pad, double w0, double *mag,
-                         signed char *slope, vib_error *err)
+static int response_grid_padded(const double *w, size_t n, size_t pad, double w0, double *mag,
+                                signed char *slope, vib_error *err)
 {
     size_t m = pad * n, half = m / 2;
     double *padded = calloc(m, sizeof *padded);
@@ -341,11 +642,11 @@ static int response_grid(const double *w, size_t n, size_t pad, double w0, doubl
             padded[i] = (double)i * w[i];
         vib_dft_r2c(plan, padded, tre, tim);
         for (size_t k = 0; k <= half; k++) {
-            double abs_w = hypot(re[k], im[k]), abs_t = hypot(tre[k], tim[k]);
+            double w2 = re[k] * re[k] + im[k] * im[k], t2 = tre[k] * tre[k] + tim[k] * tim[k];
             double d = re[k] * tim[k] - im[k] * tre[k];
-            mag[k] = abs_w / w0;
+            mag[k] = sqrt(w2) / w0;
             /* |d| <= |W||T|; a smaller fraction than this is rounding. */
-            slope[k] = fabs(d) <= 1e-10 * abs_w * abs_t ? 0 : d > 0 ? 1 : -1;
+            slope[k] = d * d <= 1e-20 * w2 * t2 ? 0 : d > 0 ? 1 : -1;
         }
     }
     vib_dft_destroy(plan);
@@ -353,10 +654,121 @@ static int response_grid(const double *w, size_t n, size_t pad, double w0, doubl
     return rc;
 }
 
+/* x = a (sgn b), elementwise; restrict and not inlined, so that gcc
+ * vectorises it. */
+static __attribute__((noinline)) void modulate(double *restrict x, const double *restrict a,
+                                               const double *restrict b, double sgn, size_t n)
+{
+    for (size_t j = 0; j < n; j++)
+        x[j] = a[j] * (sgn * b[j]);
+}
+
+/* From this size on, the grid is made of pad transforms of size n instead of
+ * one of size pad n (below it, the one transform is small anyway). */
+#define GRID_MODULATED_MIN_N 512
+
+/* The grid of response_grid_padded, the same numbers to rounding, from pad
+ * transforms of size n: the transform of the zero-padded w at bin pad k + i
+ * is W(k + i/pad) = sum_j (w[j] e^{-2 pi i i j / (pad n)}) e^{-2 pi i k j / n},
+ * the n-point transform of w modulated by the fraction i/pad.  That complex
+ * input a + i b (a = w cos, b = -w sin) is transformed as two real ones,
+ * W = A + i B, and the same for T (input j w[j]).  The modulation
+ * e^{-2 pi i m / (pad n)} (m = i j) is the product of two tables' entries
+ * (m = 64 hi + lo): exact to a rounding or two, where a rotation would
+ * accumulate.  A plan of size n and ~4 n doubles instead of one of size
+ * pad n and ~16 n: far fewer pages to fault in, and a smaller transform. */
+static int response_grid_modulated(const double *w, size_t n, size_t pad, double w0,
+                                   double *mag, signed char *slope, vib_error *err)
+{
+    const size_t m = pad * n, half = m / 2, lines = n / 2 + 1, lo_len = 64;
+    const size_t hi_len = m / lo_len + 1;
+    double *x = malloc(4 * n * sizeof *x);   /* x, then the phasor (pc, ps) and j w */
+    double *buf = malloc(6 * lines * sizeof *buf);
+    double *tab = malloc(2 * (lo_len + hi_len) * sizeof *tab);
+    vib_dft *plan = NULL;
+    int rc = VIB_OK;
+    if (!x || !buf || !tab)
+        rc = vib_fail(err, VIB_ENOMEM, "out of memory for window properties at n %zu", n);
+    else if (!(plan = vib_dft_create(n, err)))
+        rc = err ? err->code : VIB_ENOMEM;
+    if (rc != VIB_OK) {
+        free(x), free(buf), free(tab);
+        return rc;
+    }
+    double *pc = x + n, *ps = pc + n, *jw = ps + n;
+    double *ar = buf, *ai = ar + lines, *br = ai + lines, *bi = br + lines;
+    double *cr = bi + lines, *ci = cr + lines;
+    double *lc = tab, *ls = lc + lo_len, *hc = ls + lo_len, *hs = hc + hi_len;
+    for (size_t q = 0; q < lo_len; q++) {
+        double phase = 2 * M_PI * (double)q / (double)m;
+        lc[q] = cos(phase), ls[q] = sin(phase);
+    }
+    for (size_t q = 0; q < hi_len; q++) {
+        double phase = 2 * M_PI * (double)(q * lo_len) / (double)m;
+        hc[q] = cos(phase), hs[q] = sin(phase);
+    }
+    for (size_t j = 0; j < n; j++)
+        jw[j] = (double)j * w[j];
+    for (size_t i = 0; i < pad; i++) {
+        /* W(k + i/pad) into (ar, ai), T(k + i/pad) into (br, bi) */
+        if (i == 0) {
+            vib_dft_r2c(plan, w, ar, ai);
+            vib_dft_r2c(plan, jw, br, bi);
+        } else {
+            /* cos and sin of 2 pi i j / (pad n), m = i j = 64 hi + lo */
+            for (size_t j = 0, mm = 0; j < n; j++, mm += i) {
+                size_t hi = mm / lo_len, lo = mm % lo_len;
+                pc[j] = hc[hi] * lc[lo] - hs[hi] * ls[lo];
+                ps[j] = hs[hi] * lc[lo] + hc[hi] * ls[lo];
+            }
+            for (int part = 0; part < 4; part++) {
+                /* part 0: w cos, 1: -w sin, 2: j w cos, 3: -j w sin */
+                modulate(x, part & 2 ? jw : w, part & 1 ? ps : pc, part & 1 ? -1.0 : 1.0, n);
+                double *re = part == 0 ? ar : part == 1 ? br : part == 2 ? cr : br;
+                double *im = part == 0 ? ai : part == 1 ? bi : part == 2 ? ci : bi;
+                vib_dft_r2c(plan, x, re, im);
+                if (part == 1) {
+                    /* W = A + i B */
+                    for (size_t k = 0; k < lines; k++) {
+                        double wr = ar[k] - bi[k], wi = ai[k] + br[k];
+                        ar[k] = wr, ai[k] = wi;
+                    }
+                } else if (part == 3) {
+                    /* T = (cr, ci) + i (br, bi) */
+                    for (size_t k = 0; k < lines; k++) {
+                        double tr = cr[k] - bi[k], ti = ci[k] + br[k];
+                        br[k] = tr, bi[k] = ti;
+                    }
+                }
+            }
+        }
+        for (size_t k = 0; k < lines && pad * k + i <= half; k++) {
+            size_t g = pad * k + i;
+            double w2 = ar[k] * ar[k] + ai[k] * ai[k], t2 = br[k] * br[k] + bi[k] * bi[k];
+            double d = ar[k] * bi[k] - ai[k] * br[k];
+            mag[g] = sqrt(w2) / w0;
+            slope[g] = d * d <= 1e-20 * w2 * t2 ? 0 : d > 0 ? 1 : -1;
+        }
+    }
+    vib_dft_destroy(plan);
+    free(x), free(buf), free(tab);
+    return VIB_OK;
+}
+
+static int response_grid(const double *w, size_t n, size_t pad, double w0, double *mag,
+                         signed char *slope, vib_error *err)
+{
+    if (n >= GRID_MODULATED_MIN_N)
+        return response_grid_modulated(w, n, pad, w0, mag, slope, err);
+    return response_grid_padded(w, n, pad, w0, mag, slope, err);
+}
+
 /* Scalloping: the worst level over [0, 1/2] bin (|W| is even in f), searched
  * on the exact response because a flat top can dip inside the half bin. */
-static double scalloping_loss_db(const double *w, size_t n, double w0)
+static double scalloping_loss_db(const response_ctx *rc, double w0)
 {
+    const double *w = rc->w;
+    size_t n = rc->n;
     const int points = 64;
     double worst = dtft_magnitude(w, n, 0.5), worst_at = 0.5;
     for (int j = 0; j < points; j++) {
@@ -366,7 +778,7 @@ static double scalloping_loss_db(const double *w, size_t n, double w0)
     }
     if (worst_at < 0.5) {
         double v;
-        golden_extremum(w, n, fmax(0, worst_at - 0.5 / points),
+        extremum(rc, fmax(0, worst_at - 0.5 / points),
                         fmin(0.5, worst_at + 0.5 / points), -1, &v);
         worst = fmin(worst, v);
     }
@@ -387,12 +799,15 @@ int vib_window_props_compute(const double *w, size_t n, vib_window_props *p, vib
 
     memset(p, 0, sizeof *p);
     p->n = n;
+    double abs_sum = 0;
     for (size_t i = 0; i < n; i++) {
         if (!isfinite(w[i]))
             return vib_fail(err, VIB_EDATA, "window sample %zu is %g", i, w[i]);
         p->s1 += w[i];
         p->s2 += w[i] * w[i];
+        abs_sum += fabs(w[i]);
     }
+    const response_ctx resp = {w, n, 64 * 2.220446049250313e-16 * abs_sum};
     if (!(p->s1 > 0))
         return vib_fail(err, VIB_EDATA, "window of length %zu sums to %g (must be > 0)", n,
                         p->s1);
@@ -419,11 +834,11 @@ int vib_window_props_compute(const double *w, size_t n, vib_window_props *p, vib
     for (size_t k = 1; k <= half; k++)
         if (mag[k] < M_SQRT1_2) {
             p->bw3db_bins =
-                2 * crossing(w, n, (double)(k - 1) * step, (double)k * step, w0 * M_SQRT1_2);
+                2 * crossing(&resp, (double)(k - 1) * step, (double)k * step, w0 * M_SQRT1_2);
             break;
         }
 
-    p->scalloping_loss_db = scalloping_loss_db(w, n, w0);
+    p->scalloping_loss_db = scalloping_loss_db(&resp, w0);
 
     /* Extrema of |W| are where the slope's sign changes between two grid points
      * (zeros skipped).  The main lobe ends at the first minimum; the highest
@@ -443,7 +858,7 @@ int vib_window_props_compute(const double *w, size_t n, vib_window_props *p, vib
             continue;
         if (last_sign < 0 && s > 0 && null_at < 0) {
             double v;
-            null_at = golden_extremum(w, n, (double)last * step, (double)k * step, -1, &v);
+            null_at = extremum(&resp, (double)last * step, (double)k * step, -1, &v);
         } else if (null_at >= 0 && ((last_sign > 0 && s < 0) || at_edge)) {
             double level = fmax(mag[last], mag[k]);
             int slot = ncand < SIDELOBE_CANDIDATES ? ncand++ : -1;
@@ -466,7 +881,7 @@ int vib_window_props_compute(const double *w, size_t n, vib_window_props *p, vib
         for (int c = 0; c < ncand; c++) {
             double lo = fmax(null_at, (double)cand_lo[c] * step);
             double hi = fmin(band_edge, (double)cand_hi[c] * step), v;
-            golden_extremum(w, n, lo, hi, +1, &v);
+            extremum(&resp, lo, hi, +1, &v);
             highest = fmax(highest, fmax(v / w0, cand_level[c]));
         }
     }

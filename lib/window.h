@@ -77,4 +77,14 @@ double vib_window_enbw_hz(const vib_window_props *p, double fs);
  * amplitude response, 1 at f = 0.  O(n); used to build interpolation tables. */
 double vib_window_response(const double *w, size_t n, double bins);
 
+/* out[i] = vib_window_response(w, n, bins[i]) for i < count: the window's sum
+ * taken once for all of them. */
+void vib_window_response_many(const double *w, size_t n, const double *bins, size_t count,
+                              double *out);
+
+/* vib_window_response by one code path, for tests: isa 0 the baseline ISA,
+ * 1 AVX2, 2 AVX-512 (the best the CPU has if it lacks the one asked for).
+ * All give the same numbers to rounding. */
+double vib_window_response_isa(const double *w, size_t n, double bins, int isa);
+
 #endif

@@ -562,6 +562,40 @@ static void test_ill_conditioned_lines_regularised(void **state)
     vib_spectrum_destroy(sp);
 }
 
+
+/* The fit's arrays come at the first gapped block: a spectrum that has
+ * transformed full blocks first, one prepared ahead and a fresh one give the
+ * same bits for the same gapped block. */
+static void test_gap_arrays_made_at_first_gap(void **state)
+{
+    (void)state;
+    const size_t n = 256;
+    vib_spectrum *a = make(n, 1000, VIB_WINDOW_HANN, VIB_SCALING_PSD, VIB_DETREND_LINEAR);
+    vib_spectrum *b = make(n, 1000, VIB_WINDOW_HANN, VIB_SCALING_PSD, VIB_DETREND_LINEAR);
+    vib_spectrum *c = make(n, 1000, VIB_WINDOW_HANN, VIB_SCALING_PSD, VIB_DETREND_LINEAR);
+    double x[256], pa[129], pb[129], pc[129];
+    rng_state = 11;
+    for (size_t i = 0; i < n; i++)
+        x[i] = sin(0.3 * (double)i) + 0.1 * uniform();
+    for (int k = 0; k < 3; k++)
+        vib_spectrum_block(a, x, pa);
+    assert_int_equal(vib_spectrum_gap_prepare(b, NULL), VIB_OK);
+    assert_int_equal(vib_spectrum_gap_prepare(b, NULL), VIB_OK);   /* once is enough */
+    for (size_t i = 40; i < 60; i++)
+        x[i] = NAN;
+    vib_gap_info ia, ib, ic;
+    vib_spectrum_block_gapped(a, x, pa, &ia);
+    vib_spectrum_block_gapped(b, x, pb, &ib);
+    vib_spectrum_block_gapped(c, x, pc, &ic);
+    assert_memory_equal(pa, pb, sizeof pa);
+    assert_memory_equal(pa, pc, sizeof pa);
+    assert_int_equal(ia.missing, 20);
+    assert_true(ia.energy_lost == ib.energy_lost && ia.energy_lost == ic.energy_lost);
+    vib_spectrum_destroy(a);
+    vib_spectrum_destroy(b);
+    vib_spectrum_destroy(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -573,6 +607,7 @@ int main(void)
         cmocka_unit_test(test_noise_floor_rise),
         cmocka_unit_test(test_long_gap_stays_bounded),
         cmocka_unit_test(test_ill_conditioned_lines_regularised),
+        cmocka_unit_test(test_gap_arrays_made_at_first_gap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

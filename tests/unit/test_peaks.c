@@ -288,6 +288,116 @@ static void test_leakage_is_not_peaks(void **state)
     rig_free(r);
 }
 
+
+/* The documented fit, done independently: the cost of A R(|j - d|) over the
+ * 2M+1 bins with R the exact response (vib_window_response, no table),
+ * minimised by a dense scan and golden-section search.  The finder's
+ * refined bin and value must be that fit's, to the table's interpolation
+ * error (~1e-6 bin). */
+static double exact_cost(const double *w, const double *m, int half, double d, double *amp)
+{
+    double num = 0, den = 0, sq = 0;
+    for (int j = -half; j <= half; j++) {
+        double r = vib_window_response(w, N, j - d), y = m[j + half];
+        num += y * r;
+        den += r * r;
+        sq += y * y;
+    }
+    *amp = num / den;
+    return sq - num * num / den;
+}
+
+static void test_refinement_is_the_least_squares_fit(void **state)
+{
+    (void)state;
+    const vib_window_kind kinds[] = {VIB_WINDOW_HANN, VIB_WINDOW_FLATTOP, VIB_WINDOW_BLACKMAN};
+    const double freqs[] = {100.0, 100.13, 100.5, 200.77, 300.31, 301.9};
+    uint64_t st = 7;
+    for (size_t t = 0; t < 3; t++) {
+        rig *r = rig_make(kinds[t], VIB_SCALING_AMPLITUDE);
+        const double *w = vib_spectrum_window(r->sp);
+        int half = kinds[t] == VIB_WINDOW_HANN ? 1 : 2;
+        double worst_bin = 0, worst_amp = 0;
+        for (size_t f = 0; f < 6; f++) {
+            /* a tone with a little noise, so that the fit is not exact */
+            for (size_t i = 0; i < N; i++)
+                r->x[i] = 1.7 * cos(2 * M_PI * freqs[f] * (double)i / N + 0.4 * (double)f) +
+                          1e-3 * noise(&st);
+            vib_spectrum_block(r->sp, r->x, r->pw);
+            vib_spectrum_values(r->sp, r->pw, r->val);
+            vib_peak pk[2];
+            assert_int_equal(vib_peaks_find(r->pf, r->val, LINES, FS / N, 0, pk, 1), 1);
+            size_t k = 0;
+            for (size_t i = 1; i < LINES; i++)
+                if (r->val[i] > r->val[k])
+                    k = i;
+            double m[5];
+            for (int j = -half; j <= half; j++)
+                m[j + half] = r->val[k + (size_t)j];
+            double best_d = 0, best = INFINITY, a;
+            for (double d = -0.7; d <= 0.7; d += 1e-3) {
+                double c = exact_cost(w, m, half, d, &a);
+                if (c < best)
+                    best = c, best_d = d;
+            }
+            double lo = best_d - 1e-3, hi = best_d + 1e-3, g = 0.5 * (sqrt(5.0) - 1);
+            for (int it = 0; it < 60; it++) {
+                double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+                if (exact_cost(w, m, half, x1, &a) < exact_cost(w, m, half, x2, &a))
+                    hi = x2;
+                else
+                    lo = x1;
+            }
+            double amp;
+            exact_cost(w, m, half, 0.5 * (lo + hi), &amp);
+            worst_bin = fmax(worst_bin, fabs(pk[0].bin - ((double)k + 0.5 * (lo + hi))));
+            worst_amp = fmax(worst_amp, fabs(pk[0].value / amp - 1));
+        }
+        print_message("%-9s refined vs exact-response fit: |bin| %.2e, |amplitude| %.2e\n",
+                      vib_window_kind_name(kinds[t]), worst_bin, worst_amp);
+        assert_true(worst_bin < 1e-5);
+        assert_true(worst_amp < 1e-6);
+        rig_free(r);
+    }
+}
+
+/* A weak tone far below the many sidelobes of a strong one (rectangular
+ * window): more candidates are rejected as leakage than the finder's first
+ * pass keeps, so the search goes on in the heap of all of them.  The weak
+ * tone is still found, where it is. */
+static void test_weak_tone_behind_many_sidelobes(void **state)
+{
+    (void)state;
+    rig *r = rig_make(VIB_WINDOW_RECTANGULAR, VIB_SCALING_AMPLITUDE);
+    uint64_t st = 5;
+    for (size_t i = 0; i < N; i++)
+        r->x[i] = 5e-3 * noise(&st);   /* ripples the skirt into local maxima */
+    tone(r, 100.3, 1.0, 0.3);
+    tone(r, 400.25, 0.005, 1.1);
+    vib_spectrum_block(r->sp, r->x, r->pw);
+    vib_spectrum_values(r->sp, r->pw, r->val);
+    size_t above = 0;
+    for (size_t k = 1; k + 1 < LINES; k++)
+        above += r->val[k] > r->val[k - 1] && r->val[k] >= r->val[k + 1] &&
+                 r->val[k] > r->val[400];
+    print_message("local maxima above the weak tone's line: %zu\n", above);
+    assert_true(above > 20);   /* more than kmax + the finder's spare ones */
+    vib_peak pk[8];
+    for (size_t kmax = 2; kmax <= 8; kmax += 6) {
+        size_t np = vib_peaks_find(r->pf, r->val, LINES, FS / N, 0.002, pk, kmax);
+        assert_int_equal(np, 2);
+        assert_float_equal(pk[0].freq_hz, 100.3, 0.02);
+        /* the big tone's skirt is a quarter of the weak tone there, and the
+         * noise a few per cent: a coarse reading (the same as before the
+         * finder kept its first candidates apart) */
+        print_message("kmax %zu: weak tone read at %.4f Hz, %.5f\n", kmax, pk[1].freq_hz,
+                      pk[1].value);
+        assert_float_equal(pk[1].freq_hz, 400.25, 0.25);
+        assert_float_equal(pk[1].value, 0.005, 0.005 * 0.2);
+    }
+    rig_free(r);
+}
+
 static void test_silence_and_bad_arguments(void **state)
 {
     (void)state;
@@ -316,6 +426,8 @@ int main(void)
         cmocka_unit_test(test_near_dc_limit),
         cmocka_unit_test(test_several_tones_largest_first),
         cmocka_unit_test(test_leakage_is_not_peaks),
+        cmocka_unit_test(test_refinement_is_the_least_squares_fit),
+        cmocka_unit_test(test_weak_tone_behind_many_sidelobes),
         cmocka_unit_test(test_silence_and_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -383,6 +383,83 @@ static void test_hft95_against_heinzel(void **state)
     free(w);
 }
 
+
+/* The properties' searches (a grid from transforms, refined by Newton's
+ * method on the exact response) against a plain dense scan of
+ * vib_window_response: the scalloping loss over [0, 1/2] bin, the first
+ * sidelobe of hann and blackman (their highest) and the 3 dB width by
+ * bisection.  n = 256 takes the one padded transform, 1000 and 4096 the
+ * modulated ones. */
+static void test_props_against_dense_scan(void **state)
+{
+    (void)state;
+    const char *names[] = {"hann", "blackman", "flattop", "hft95"};
+    const size_t sizes[] = {256, 1000, 4096};
+    double *w = malloc(4096 * sizeof *w);
+    assert_non_null(w);
+    for (size_t t = 0; t < 4; t++)
+        for (size_t z = 0; z < 3; z++) {
+            size_t n = sizes[z];
+            vib_window_props p = props_of(names[t], n, w);
+            double worst = 1;
+            for (int i = 0; i <= 5000; i++)
+                worst = fmin(worst, vib_window_response(w, n, 0.5 * i / 5000));
+            double scallop = -20 * log10(worst);
+            /* the dense minimum is at most ~(1e-4)^2 above the true one */
+            assert_true(p.scalloping_loss_db >= scallop - 1e-9);
+            assert_true(p.scalloping_loss_db <= scallop + 1e-6);
+
+            double lo = 0, hi = 3;
+            for (int i = 0; i < 60; i++) {
+                double mid = 0.5 * (lo + hi);
+                *(vib_window_response(w, n, mid) > M_SQRT1_2 ? &lo : &hi) = mid;
+            }
+            assert_true(fabs(p.bw3db_bins - 2 * lo) < 1e-9);
+
+            if (t < 2) {
+                /* first null at 2 (hann) or 3 (blackman) bins, the highest
+                 * sidelobe right after it */
+                double null = t == 0 ? 2 : 3, top = 0;
+                for (int i = 0; i <= 20000; i++)
+                    top = fmax(top, vib_window_response(w, n, null + 2.0 * i / 20000));
+                assert_true(p.highest_sidelobe_db >= 20 * log10(top) - 1e-9);
+                assert_true(p.highest_sidelobe_db <= 20 * log10(top) + 1e-6);
+            }
+        }
+    free(w);
+}
+
+
+/* The response's three code paths (baseline, AVX2, AVX-512, each where the
+ * CPU has it) against each other and against the closed form of the
+ * rectangle; the response at 0 is 1 exactly on each. */
+static void test_response_paths_agree(void **state)
+{
+    (void)state;
+    const size_t sizes[] = {1, 7, 16, 100, 1000, 4096, 5003};
+    double *w = malloc(5003 * sizeof *w);
+    assert_non_null(w);
+    for (size_t z = 0; z < sizeof sizes / sizeof sizes[0]; z++) {
+        size_t n = sizes[z];
+        fill_ok("hann", n, w);
+        for (int isa = 0; isa <= 2; isa++) {
+            assert_true(vib_window_response_isa(w, n, 0, isa) == 1.0);
+            for (double f = 0.05; f < 12; f += 0.77) {
+                double a = vib_window_response_isa(w, n, f, 0);
+                double b = vib_window_response_isa(w, n, f, isa);
+                assert_true(fabs(a - b) <= 1e-14);
+                assert_true(fabs(vib_window_response(w, n, f) - b) <= 1e-14);
+            }
+        }
+        fill_ok("rectangular", n, w);
+        for (int isa = 0; isa <= 2; isa++)
+            for (double f = 0.3; f < 9; f += 1.1)
+                assert_true(fabs(vib_window_response_isa(w, n, f, isa) - dirichlet(f, n)) <
+                            1e-13);
+    }
+    free(w);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -399,6 +476,8 @@ int main(void)
         cmocka_unit_test(test_force_window_props_are_a_short_rectangle),
         cmocka_unit_test(test_props_errors),
         cmocka_unit_test(test_hft95_against_heinzel),
+        cmocka_unit_test(test_props_against_dense_scan),
+        cmocka_unit_test(test_response_paths_agree),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
