@@ -145,8 +145,9 @@ fuzz: deps-fuzz
 
 # The long load test (not part of `make test`, which runs a 10 s version).
 SOAK_SECONDS ?= 120
+SOAK_SPEED ?= 1
 soak: deps-test all
-	@BUILD=$(BUILD) SOAK_SECONDS=$(SOAK_SECONDS) $(PYTHON) tests/soak/soak.py
+	@BUILD=$(BUILD) SOAK_SECONDS=$(SOAK_SECONDS) SOAK_SPEED=$(SOAK_SPEED) $(PYTHON) tests/soak/soak.py
 
 clean:
 	rm -rf build build-san

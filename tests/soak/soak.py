@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """The load test (issue 6, docs/reliability.md "## Load"): the real vibd with
-64 channels at 51.2 kHz pushed through ingest at full speed (as fast as the
-daemon takes them: PUSH/PULL waits, it never drops) for SOAK_SECONDS (default
-120), one normal subscriber (it must see every spectrum of every channel: seq
+64 channels at 51.2 kHz pushed through ingest at SOAK_SPEED times real time
+(default 1: 3.28 M samples/s, 6400 spectra/s; 0 = as fast as the daemon takes
+them: PUSH/PULL waits, it never drops) for SOAK_SECONDS (default 120), one
+normal subscriber (it must see every spectrum of every channel: seq
 contiguous from 0, as many as status counts), one subscriber that never reads
 (it loses at the PUB high-water mark, alone), and a query load of 500
 requests/s (spectrum, history, list, status, open loop: latency from send to
@@ -53,10 +54,13 @@ def _on_term(*_):
     _stop = True
 
 
-def role_producer(endpoint, count, seconds):
+def role_producer(endpoint, count, seconds, speed):
     """Multichannel messages (64 interleaved f32le channels, a tone each, a
-    whole number of periods per message so the stream is continuous) as fast
-    as the socket takes them, for seconds."""
+    whole number of periods per message so the stream is continuous) at speed
+    times real time (0: as fast as the socket takes them), for seconds.  Paced,
+    because vibd now analyses faster than a Python subscriber reads: at full
+    speed the normal reader (one interpreter decoding every header) would fall
+    behind the PUB high-water mark and lose spectra that vibd sent."""
     import numpy as np
     import zmq
     ctx = zmq.Context()
@@ -74,6 +78,10 @@ def role_producer(endpoint, count, seconds):
     while not _stop and time.monotonic() - began < seconds:
         s.send_multipart([json.dumps({**head, "seq": seq}).encode(), x], copy=False)
         seq += 1
+        if speed > 0:
+            ahead = began + seq * FRAMES / FS / speed - time.monotonic()
+            if ahead > 0:
+                time.sleep(ahead)
     took = time.monotonic() - began
     s.close()                     # linger -1: every message is handed over first
     ctx.term()
@@ -229,9 +237,10 @@ def finish(p, timeout=30):
     return json.loads(lines[-1]) if lines else {"error": f"no result (exit {p.returncode})"}
 
 
-def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print):
+def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print, speed=None):
     """One soak of `seconds`; returns (summary dict, list of problems)."""
     import zmq
+    speed = float(os.environ.get("SOAK_SPEED", "1")) if speed is None else speed
     build = build or os.environ.get("BUILD") or os.environ.get("VIB_BUILD") or "build"
     vibd = os.path.join(ROOT, build, "vibd")
     p99_limit = p99_ms or float(os.environ.get("SOAK_P99_MS", "250"))
@@ -251,7 +260,8 @@ def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print)
                               stderr=open(logpath, "w"),
                               env={**os.environ, "ASAN_OPTIONS": asan})
     ctx = zmq.Context()
-    problems, summary, kids = [], {"seconds": seconds, "channels": channels, "fs": FS}, []
+    problems, summary, kids = [], {"seconds": seconds, "channels": channels, "fs": FS,
+                                   "speed": speed}, []
 
     def status(timeout=10.0):
         s = ctx.socket(zmq.DEALER)
@@ -280,7 +290,7 @@ def run(seconds, build=None, channels=CHANNELS, qps=QPS, p99_ms=None, log=print)
         reader = spawn("reader", ep["publish"])
         kids.append(reader)
         assert reader.stdout.readline().strip() == "ready", "the reader saw no status"
-        producer = spawn("producer", ep["ingest"], channels, seconds)
+        producer = spawn("producer", ep["ingest"], channels, seconds, speed)
         kids.append(producer)
         began = time.monotonic()
         # Queries once the channels exist (before, "unknown channel" is right).
@@ -461,7 +471,7 @@ def main():
         signal.signal(signal.SIGTERM, _on_term)
         role, args = sys.argv[2], sys.argv[3:]
         if role == "producer":
-            role_producer(args[0], int(args[1]), float(args[2]))
+            role_producer(args[0], int(args[1]), float(args[2]), float(args[3]))
         elif role == "reader":
             role_reader(args[0])
         elif role == "querier":
