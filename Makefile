@@ -13,7 +13,9 @@ else ifeq ($(TSAN),1)
 # ThreadSanitizer, for the analysis threads ([daemon] threads, daemon/workers.h).
 BUILD ?= build-tsan
 SANFLAGS = -fsanitize=thread -fno-omit-frame-pointer
-OPT = -O1 -g
+# gcc 12 at -O1 with TSan warns of an out-of-bounds memcpy in lib/dft.c's
+# unrolled stages on a branch (r % 4 == 0) that r = 13 never takes.
+OPT = -O1 -g -Wno-error=array-bounds
 else
 BUILD ?= build
 SANFLAGS =
