@@ -187,32 +187,6 @@ static void fast_ws(fast_in *in)
         in->p++;
 }
 
-/* Length of the valid UTF-8 sequence at s (as jansson checks it: no
- * overlongs, no surrogates, <= U+10FFFF), 0 if none. */
-static size_t fast_utf8(const unsigned char *s, const unsigned char *end)
-{
-    unsigned char c = s[0], lo = 0x80, hi = 0xBF;
-    size_t n;
-    if (c >= 0xC2 && c <= 0xDF)
-        n = 2;
-    else if (c >= 0xE0 && c <= 0xEF) {
-        n = 3;
-        if (c == 0xE0) lo = 0xA0;
-        if (c == 0xED) hi = 0x9F;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-        n = 4;
-        if (c == 0xF0) lo = 0x90;
-        if (c == 0xF4) hi = 0x8F;
-    } else
-        return 0;
-    if ((size_t)(end - s) < n || s[1] < lo || s[1] > hi)
-        return 0;
-    for (size_t i = 2; i < n; i++)
-        if (s[i] < 0x80 || s[i] > 0xBF)
-            return 0;
-    return n;
-}
-
 /* A string without escapes: *s, *len its bytes (between the quotes).
  * *plain: printable ASCII only (0x20..0x7E).  false: not such a string. */
 static bool fast_string(fast_in *in, const unsigned char **s, size_t *len, bool *plain)
@@ -230,7 +204,7 @@ static bool fast_string(fast_in *in, const unsigned char **s, size_t *len, bool 
         if (c == '\\' || c < 0x20)
             return false;   /* escapes and control characters: the jansson path */
         if (c >= 0x80) {
-            size_t n = fast_utf8(q, in->end);
+            size_t n = vib_utf8_seq(q, (size_t)(in->end - q));
             if (!n)
                 return false;
             q += n;

@@ -6,6 +6,8 @@
  * laid out as jansson lays them out. */
 #include "json_out.h"
 
+#include "msg_json.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -72,33 +74,6 @@ void vib_json_out_array_end(vib_json_out *w) { end(w, ']'); }
 
 /* ---- strings ---- */
 
-/* Length of the valid UTF-8 sequence (RFC 3629: no overlongs, no surrogates,
- * at most U+10FFFF; jansson's rules) starting with a byte >= 0x80 at s, 0 if
- * none. */
-static size_t utf8_seq(const unsigned char *s, size_t len)
-{
-    unsigned char c = s[0], lo = 0x80, hi = 0xBF;
-    size_t n;
-    if (c >= 0xC2 && c <= 0xDF)
-        n = 2;
-    else if (c >= 0xE0 && c <= 0xEF) {
-        n = 3;
-        if (c == 0xE0) lo = 0xA0;
-        if (c == 0xED) hi = 0x9F;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-        n = 4;
-        if (c == 0xF0) lo = 0x90;
-        if (c == 0xF4) hi = 0x8F;
-    } else
-        return 0;
-    if (len < n || s[1] < lo || s[1] > hi)
-        return 0;
-    for (size_t i = 2; i < n; i++)
-        if (s[i] < 0x80 || s[i] > 0xBF)
-            return 0;
-    return n;
-}
-
 /* Bytes copied as they are without a look at their neighbours: printable
  * ASCII other than " and \. */
 static inline bool plain(unsigned char c)
@@ -141,7 +116,7 @@ static void quoted(vib_json_out *w, const char *str, size_t len)
             break;
         unsigned char c = s[i];
         if (c >= 0x80) {
-            size_t n = utf8_seq(s + i, len - i);
+            size_t n = vib_utf8_seq(s + i, len - i);
             if (n == 0) {
                 w->bad_utf8 = true;
                 i++;

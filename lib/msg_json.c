@@ -59,9 +59,7 @@ bool vib_json_to_double(const json_t *v, double *out)
     return true;
 }
 
-/* Length of the valid UTF-8 sequence at s (RFC 3629: no overlongs, no
- * surrogates, <= U+10FFFF), 0 if none. */
-static size_t utf8_seq(const unsigned char *s, size_t len)
+size_t vib_utf8_seq(const unsigned char *s, size_t len)
 {
     unsigned char c = s[0];
     size_t n;
@@ -97,7 +95,7 @@ void vib_text_quote(const char *s, size_t len, char *out, size_t cap)
     /* Room for "..." and the NUL is kept back while copying. */
     size_t room = cap > 4 ? cap - 4 : 0;
     while (i < len) {
-        size_t n = utf8_seq(u + i, len - i);
+        size_t n = vib_utf8_seq(u + i, len - i);
         bool plain = n > 0 && !(n == 1 && (u[i] < 0x20 || u[i] == 0x7F));
         size_t need = plain ? n : 4;
         if (o + need > room)

@@ -38,6 +38,11 @@ bool vib_json_to_double(const json_t *v, double *out);
  * at a character boundary and ends in "...". */
 void vib_text_quote(const char *s, size_t len, char *out, size_t cap);
 
+/* Length of the valid UTF-8 sequence at s[0..len-1] (RFC 3629, as jansson
+ * checks it: no overlongs, no surrogates, <= U+10FFFF; 1 for ASCII), 0 if
+ * none. */
+size_t vib_utf8_seq(const unsigned char *s, size_t len);
+
 /* Dumps j with VIB_JSON_DUMP_FLAGS into buf (not NUL-terminated).  *len is
  * the full length, also when buf is too small (then VIB_ERANGE). */
 int vib_json_dump_buf(const json_t *j, char *buf, size_t cap, size_t *len, vib_error *err);
