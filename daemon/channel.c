@@ -200,6 +200,7 @@ static void retire_analyzer(vibd_channel *ch)
     b->blocks += s.blocks;
     b->blocks_gapped += s.blocks_gapped;
     b->blocks_skipped += s.blocks_skipped;
+    b->gap_fit_failures += s.gap_fit_failures;
     b->nonfinite_samples += s.nonfinite_samples;
     b->spectra += s.spectra;
     b->dft_checked += s.dft_checked;
@@ -759,6 +760,7 @@ static json_t *status_json(const vibd_channel *ch)
            set_u64(o, "blocks_gapped", s.blocks_gapped + now.blocks_gapped) |
            set_u64(o, "blocks_skipped", s.blocks_skipped + now.blocks_skipped) |
            set_u64(o, "blocks_skipped_missing", s.blocks_skipped + now.blocks_skipped) |
+           set_u64(o, "gap_fit_failures", s.gap_fit_failures + now.gap_fit_failures) |
            /* the name before gaps were fitted: the same count */
            set_u64(o, "blocks_skipped_nonfinite", s.blocks_skipped + now.blocks_skipped) |
            set_u64(o, "nonfinite_samples", s.nonfinite_samples + now.nonfinite_samples) |

@@ -456,6 +456,7 @@ def test_gap_beyond_max_missing_skips_the_block(ingest_daemon):
     c = d.channel_status("big")
     assert c["blocks_skipped"] == 1 and c["blocks_skipped_missing"] == 1
     assert c["blocks_skipped_nonfinite"] == 1 and c["gap_samples"] == 4 * MSG
+    assert c["gap_fit_failures"] == 0   # skipped for missing too much, not for memory
     assert v[125] == pytest.approx(0.5, rel=1e-3)
 
 
