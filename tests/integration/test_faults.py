@@ -95,9 +95,10 @@ def test_producer_killed_mid_stream_and_restarted(daemon):
     check_unaffected(d)
 
 
-def push_stream(d, channel, messages, frames=N * 4, sndtimeo_ms=5000):
-    """Pushes messages x frames of a 512 Hz tone (seq 0..); every send must
-    complete within sndtimeo_ms (ingest never blocks).  Returns the count."""
+def push_stream(d, channel, messages, frames=N * 4, sndtimeo_ms=5000, pace_s=0.0):
+    """Pushes messages x frames of a 512 Hz tone (seq 0..), one every pace_s
+    seconds at most; every send must complete within sndtimeo_ms (ingest never
+    blocks).  Returns the count."""
     s = d.ctx.socket(zmq.PUSH)
     s.setsockopt(zmq.LINGER, 5000)
     s.setsockopt(zmq.SNDTIMEO, sndtimeo_ms)
@@ -107,6 +108,8 @@ def push_stream(d, channel, messages, frames=N * 4, sndtimeo_ms=5000):
         for seq in range(messages):
             s.send_multipart([json.dumps({"channel": channel, "fs": FS, "format": "f32le",
                                           "seq": seq}).encode(), x])
+            if pace_s:
+                time.sleep(pace_s)
     finally:
         s.close()
     return messages
@@ -154,7 +157,11 @@ def test_a_subscriber_that_never_reads_loses_alone_and_ingest_never_blocks(daemo
         time.sleep(0.3)                  # the lazy one is connected too
         messages = 800                   # x 1024 frames: 6399 spectra at hop 128
         began = time.monotonic()
-        push_stream(d, "flood", messages)
+        # Paced (32 spectra per message, ~3000/s): vibd now makes them faster
+        # than this test's Python reader thread takes them, and unpaced the
+        # normal subscriber too would lose some at the PUB high-water mark on
+        # a busy machine.  The lazy one still falls 1000 behind within a second.
+        push_stream(d, "flood", messages, pace_s=0.0025)
         pushed_s = time.monotonic() - began
         spectra = (messages * N * 4 - N) // (N // 2) + 1
         c = wait_for(lambda: (c := d.channel_status("flood")) and c["messages"] == messages and
