@@ -5,11 +5,13 @@
  * average, or the partial one when none completed (unbounded linear: all
  * blocks; exp: the final state; none: the last block). */
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "analyzer.h"
 #include "common/analysis_opts.h"
@@ -24,6 +26,7 @@
 #define UNIT_LEN 64
 /* Files shorter than this many frames finish before progress would help. */
 #define PROGRESS_MIN_FRAMES (1u << 22)
+#define THREADS_MAX 64
 
 typedef struct {
     const char *file;
@@ -31,6 +34,7 @@ typedef struct {
     vibc_analysis_opts analysis;
     vibc_format format;
     bool all_lines;
+    unsigned threads;              /* analysis threads; 0: one per CPU */
 } options;
 
 typedef struct {
@@ -53,7 +57,9 @@ static void usage(FILE *out)
 {
     fputs("usage: vibctl analyze FILE [options]\n"
           "  the spectrum of a sound file (WAV, FLAC, AIFF, ... anything libsndfile reads)\n\n"
-          "  --channel I      analyse channel I only (0-based); default every channel\n",
+          "  --channel I      analyse channel I only (0-based); default every channel\n"
+          "  --threads N      analysis threads, channels shared out among them (default 0:\n"
+          "                   one per CPU, at most one per channel; 1: none besides the reader)\n",
           out);
     fputs(vibc_analysis_opts_help, out);
     fputs("  --format F       json, csv or table (default json)\n"
@@ -96,6 +102,10 @@ static int apply_option(options *o, const char *name, const char *val, vib_error
         if (vibc_parse_size("--channel", val, 0, 65535, &v, err))
             return err->code;
         o->channel = (long)v;
+    } else if (!strcmp(name, "--threads")) {
+        if (vibc_parse_size("--threads", val, 0, THREADS_MAX, &v, err))
+            return err->code;
+        o->threads = (unsigned)v;
     } else if (!strcmp(name, "--format")) {
         if (vibc_format_parse(val, &o->format, err))
             return err->code;
@@ -190,28 +200,142 @@ static int setup_job(channel_job *job, unsigned ch, const options *o,
     return VIB_OK;
 }
 
+/* Pushes one chunk of interleaved frames into jobs[first], jobs[first + step], ... */
+static void push_chunk(double *buf, long got, unsigned nch, channel_job *jobs, unsigned njobs,
+                       unsigned first, unsigned step)
+{
+    for (unsigned j = first; j < njobs; j += step) {
+        double *col = buf + jobs[j].index;
+        if (jobs[j].scale != 1.0)
+            for (long i = 0; i < got; i++)
+                col[(size_t)i * nch] *= jobs[j].scale;
+        vib_analyzer_push(jobs[j].an, col, (size_t)got, nch, keep_result, &jobs[j]);
+    }
+}
+
+/* Threads share the channels out (thread t takes jobs t, t + T, ...); the
+ * reader fills one buffer while they analyse the other.  Each job's samples
+ * go through its analyser in file order, as on one thread, so the results are
+ * the same bit for bit; a thread writes only its own columns and jobs. */
+typedef struct {
+    pthread_mutex_t lock;
+    pthread_cond_t go, finished;
+    uint64_t generation;           /* one per chunk handed out */
+    unsigned busy;                 /* threads still on the current chunk */
+    double *buf;                   /* the chunk to analyse */
+    long got;                      /* its frames; <= 0: stop */
+    unsigned nch, njobs, nthreads;
+    channel_job *jobs;
+} chunk_pool;
+
+typedef struct {
+    chunk_pool *pool;
+    unsigned first;
+} pool_worker;
+
+static void *analyse_chunks(void *arg)
+{
+    pool_worker *w = arg;
+    chunk_pool *p = w->pool;
+    uint64_t seen = 0;
+    for (;;) {
+        pthread_mutex_lock(&p->lock);
+        while (p->generation == seen)
+            pthread_cond_wait(&p->go, &p->lock);
+        seen = p->generation;
+        double *buf = p->buf;
+        long got = p->got;
+        pthread_mutex_unlock(&p->lock);
+        if (got <= 0)
+            return NULL;
+        push_chunk(buf, got, p->nch, p->jobs, p->njobs, w->first, p->nthreads);
+        pthread_mutex_lock(&p->lock);
+        if (--p->busy == 0)
+            pthread_cond_signal(&p->finished);
+        pthread_mutex_unlock(&p->lock);
+    }
+}
+
+/* Hands the chunk (got <= 0: the end) to every thread. */
+static void pool_hand_out(chunk_pool *p, double *buf, long got)
+{
+    pthread_mutex_lock(&p->lock);
+    p->buf = buf;
+    p->got = got;
+    p->busy = p->nthreads;
+    p->generation++;
+    pthread_cond_broadcast(&p->go);
+    pthread_mutex_unlock(&p->lock);
+}
+
+static void pool_wait(chunk_pool *p)
+{
+    pthread_mutex_lock(&p->lock);
+    while (p->busy > 0)
+        pthread_cond_wait(&p->finished, &p->lock);
+    pthread_mutex_unlock(&p->lock);
+}
+
+static unsigned thread_count(unsigned asked, unsigned njobs)
+{
+    long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+    unsigned t = asked ? asked : cpus > 0 ? (unsigned)cpus : 1;
+    return t > njobs ? njobs : t > THREADS_MAX ? THREADS_MAX : t;
+}
+
 /* Streams the whole file through the analysers. */
-static int run_file(vib_sound *snd, channel_job *jobs, unsigned njobs, const char *file,
-                    vib_error *err)
+static int run_file(vib_sound *snd, channel_job *jobs, unsigned njobs, unsigned threads,
+                    const char *file, vib_error *err)
 {
     const vib_sound_info *info = vib_sound_info_of(snd);
-    double *buf = malloc((size_t)CHUNK_FRAMES * info->channels * sizeof *buf);
+    size_t cap = (size_t)CHUNK_FRAMES * info->channels;
+    unsigned want = thread_count(threads, njobs);
+    double *buf = malloc(cap * (want > 1 ? 2 : 1) * sizeof *buf);
     if (!buf)
         return vib_fail(err, VIB_ENOMEM, "%s: out of memory for a read buffer", file);
     vibc_progress progress;
     vibc_progress_start(&progress, file, info->frames, PROGRESS_MIN_FRAMES);
     uint64_t done = 0;
     long got;
-    while ((got = vib_sound_read(snd, buf, CHUNK_FRAMES, err)) > 0) {
-        for (unsigned j = 0; j < njobs; j++) {
-            double *col = buf + jobs[j].index;
-            if (jobs[j].scale != 1.0)
-                for (long i = 0; i < got; i++)
-                    col[(size_t)i * info->channels] *= jobs[j].scale;
-            vib_analyzer_push(jobs[j].an, col, (size_t)got, info->channels, keep_result, &jobs[j]);
+    chunk_pool pool = {.lock = PTHREAD_MUTEX_INITIALIZER, .go = PTHREAD_COND_INITIALIZER,
+                       .finished = PTHREAD_COND_INITIALIZER, .nch = info->channels,
+                       .njobs = njobs, .jobs = jobs};
+    pthread_t tid[THREADS_MAX];
+    pool_worker workers[THREADS_MAX];
+    unsigned started = 0;
+    if (want > 1) {
+        /* No thread reads nthreads before the first chunk: fewer started
+         * (out of resources) simply share the channels out among fewer. */
+        for (; started < want; started++) {
+            workers[started] = (pool_worker){.pool = &pool, .first = started};
+            if (pthread_create(&tid[started], NULL, analyse_chunks, &workers[started]))
+                break;
         }
-        done += (uint64_t)got;
-        vibc_progress_update(&progress, done);
+        pool.nthreads = started;
+    }
+    if (started == 0) {
+        while ((got = vib_sound_read(snd, buf, CHUNK_FRAMES, err)) > 0) {
+            push_chunk(buf, got, info->channels, jobs, njobs, 0, 1);
+            done += (uint64_t)got;
+            vibc_progress_update(&progress, done);
+        }
+    } else {
+        double *cur = buf, *next = buf + cap;
+        got = vib_sound_read(snd, cur, CHUNK_FRAMES, err);
+        while (got > 0) {
+            pool_hand_out(&pool, cur, got);
+            long got_next = vib_sound_read(snd, next, CHUNK_FRAMES, err);
+            pool_wait(&pool);
+            done += (uint64_t)got;
+            vibc_progress_update(&progress, done);
+            double *t = cur;
+            cur = next;
+            next = t;
+            got = got_next;
+        }
+        pool_hand_out(&pool, cur, 0);
+        for (unsigned t = 0; t < started; t++)
+            pthread_join(tid[t], NULL);
     }
     vibc_progress_end(&progress);
     free(buf);
@@ -373,7 +497,7 @@ int vibctl_analyze(int argc, char **argv)
     for (unsigned j = 0; rc == VIB_OK && j < njobs; j++)
         rc = setup_job(&jobs[j], o.channel >= 0 ? (unsigned)o.channel : j, &o, info, &err);
     if (rc == VIB_OK)
-        rc = run_file(snd, jobs, njobs, o.file, &err);
+        rc = run_file(snd, jobs, njobs, o.threads, o.file, &err);
     if (rc == VIB_OK)
         rc = check_nonfinite(jobs, njobs, o.file, &err);
     if (rc == VIB_OK)

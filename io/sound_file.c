@@ -15,6 +15,9 @@ struct vib_sound {
     char path[4096];
     vib_sound_info info;
     uint64_t frames_read;
+    bool float32;          /* 32-bit float samples: read as floats (see vib_sound_read) */
+    float *staging;        /* their read buffer, staging_frames frames */
+    size_t staging_frames;
 };
 
 static bool is_integer_pcm(int format)
@@ -141,6 +144,7 @@ vib_sound *vib_sound_open(const char *path, bool counts, bool quiet, vib_error *
     snd->info.channels = sfi.channels > 0 ? (unsigned)sfi.channels : 0;
     snd->info.frames = sfi.frames > 0 ? (uint64_t)sfi.frames : 0;
     snd->info.integer = is_integer_pcm(sfi.format);
+    snd->float32 = (sfi.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT;
     format_name(sfi.format, snd->info.format, sizeof snd->info.format);
 
     char problem[160] = "";
@@ -168,14 +172,37 @@ void vib_sound_close(vib_sound *snd)
     if (!snd)
         return;
     sf_close(snd->sf);
+    free(snd->staging);
     free(snd);
 }
 
 const vib_sound_info *vib_sound_info_of(const vib_sound *snd) { return &snd->info; }
 
+/* Float files: libsndfile reads the floats straight into the buffer, and
+ * the widening to double (exact: the same values sf_readf_double gives) is
+ * one loop the compiler vectorises; sf_readf_double converts through a small
+ * internal buffer, element by element, which made it vibctl analyze's
+ * largest cost after the transform. */
+static sf_count_t read_floats(vib_sound *snd, double *buf, size_t max_frames)
+{
+    if (max_frames > snd->staging_frames) {
+        float *f = realloc(snd->staging, max_frames * snd->info.channels * sizeof *f);
+        if (!f)
+            return sf_readf_double(snd->sf, buf, (sf_count_t)max_frames);
+        snd->staging = f;
+        snd->staging_frames = max_frames;
+    }
+    sf_count_t got = sf_readf_float(snd->sf, snd->staging, (sf_count_t)max_frames);
+    size_t n = got > 0 ? (size_t)got * snd->info.channels : 0;
+    for (size_t i = 0; i < n; i++)
+        buf[i] = snd->staging[i];
+    return got;
+}
+
 long vib_sound_read(vib_sound *snd, double *buf, size_t max_frames, vib_error *err)
 {
-    sf_count_t got = sf_readf_double(snd->sf, buf, (sf_count_t)max_frames);
+    sf_count_t got = snd->float32 ? read_floats(snd, buf, max_frames)
+                                  : sf_readf_double(snd->sf, buf, (sf_count_t)max_frames);
     if (got < 0 || sf_error(snd->sf) != SF_ERR_NO_ERROR)
         return vib_fail(err, VIB_EDATA, "%s: read error at frame %llu: %s", snd->path,
                         (unsigned long long)snd->frames_read, sf_strerror(snd->sf));

@@ -80,6 +80,27 @@ def test_multichannel_all_and_one(tmp_path):
     assert one["values"] == out[1]["values"]
 
 
+@pytest.mark.parametrize("threads", [2, 3, 5, 0])
+def test_threads_give_the_output_of_one_thread_byte_for_byte(tmp_path, threads):
+    """--threads shares the channels out among threads; each channel's
+    analyser still sees its samples in file order: the same bytes, and still
+    welch's spectra.  40 000 frames span three read chunks of 16384."""
+    path, (fs, x) = recording(tmp_path, "x5.wav", channels=5, frames=40000, dtype="float32")
+    one = run_vibctl("analyze", path, "--n", 1024, "--threads", 1)
+    many = run_vibctl("analyze", path, "--n", 1024, "--threads", threads)
+    assert one.returncode == 0 and many.returncode == 0, many.stderr
+    assert many.stdout == one.stdout
+    out = json.loads(many.stdout)
+    for c, o in enumerate(out):
+        assert_rel_close(o["values"], welch(x[:, c], fs, 1024)[1])
+
+
+def test_threads_out_of_range_is_refused(tmp_path):
+    path, _ = recording(tmp_path, "x1.wav")
+    r = run_vibctl("analyze", path, "--threads", 65)
+    assert r.returncode == 2 and "--threads" in r.stderr, r.stderr
+
+
 @pytest.mark.parametrize("detrend,scipy_detrend", [("mean", "constant"), ("linear", "linear")])
 def test_detrend_equals_welch(tmp_path, detrend, scipy_detrend):
     fs, frames = 4096, 10000
