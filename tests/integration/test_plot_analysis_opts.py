@@ -13,8 +13,9 @@ import scipy.io.wavfile
 from test_plot import plot_ok, vibctl
 
 FS, N = 8000, 4096
-# Analyze's own options, not analysis options: output and channel choice.
-ANALYZE_ONLY = {"--format", "--spectrum", "--help", "--channel"}
+# Analyze's own options, not analysis options: output, channel choice and
+# how many threads run it (the same result whatever the count).
+ANALYZE_ONLY = {"--format", "--spectrum", "--help", "--channel", "--threads"}
 
 
 @pytest.fixture
