@@ -151,7 +151,13 @@ def run_scenario(tmp_path, ctx, threads, reset_at=None):
             return ok and st
         st = wait_for(all_in, "every message analysed", timeout=60)
         check_accounting(st)
-        time.sleep(0.5)   # the last spectra through the PUB socket
+        # Every spectrum status counts through the PUB socket (a fixed sleep
+        # was too short under ASan on a busy machine).
+        want_spectra = {c["name"]: c["spectra"] for c in st["channels"]}
+        wait_for(lambda: all(len(col.spectra().get(n, [])) >= k
+                             for n, k in want_spectra.items()),
+                 "every counted spectrum at the subscriber", timeout=30)
+        time.sleep(0.2)   # alerts and damping events published after the last spectrum
         col.close()
         return col, st
     finally:
