@@ -51,8 +51,8 @@ static int alloc_history(vibd_channel *ch, vib_error *err)
     return VIB_OK;
 }
 
-/* Rule 4 under threads: the rate and sensor other workers compare with, and
- * no peaks while the history is empty (main thread, after a change). */
+/* Rule 4: the rate and sensor other channels compare with, and no peaks
+ * while the history is empty (main thread, after a change). */
 static void snap_stream(vibd_channel *ch)
 {
     pthread_mutex_lock(&ch->peaks_mu);
@@ -63,7 +63,7 @@ static void snap_stream(vibd_channel *ch)
     pthread_mutex_unlock(&ch->peaks_mu);
 }
 
-/* The latest peaks (the worker, after each result). */
+/* The latest peaks (whichever thread analyses the channel, after each result). */
 static void snap_peaks(vibd_channel *ch, const vib_spectrum_header *h)
 {
     pthread_mutex_lock(&ch->peaks_mu);
@@ -370,9 +370,12 @@ bool vibd_channel_next_time(const vibd_channel *ch, double *t)
 vibd_damping_track *vibd_channel_damping(const vibd_channel *ch) { return ch->damping; }
 
 /* Rule 4: a slower channel of the same sensor is checked against the latest
- * peaks of each faster one. */
-static void cross_check_threaded(vibd_channel *ch, vib_spectrum_header *h)
+ * peaks of each faster one, read from their leaf-locked copies (another
+ * worker may be writing its history meanwhile). */
+static void cross_check(vibd_channel *ch, vib_spectrum_header *h)
 {
+    if (!ch->analysis.sensor[0] || !ch->registry || !h->has_diag)
+        return;
     vibd_channels_lock(ch->registry);
     size_t n = vibd_channels_count(ch->registry);
     for (size_t i = 0; i < n; i++) {
@@ -387,27 +390,6 @@ static void cross_check_threaded(vibd_channel *ch, vib_spectrum_header *h)
         pthread_mutex_unlock(&o->peaks_mu);
     }
     vibd_channels_unlock(ch->registry);
-}
-
-static void cross_check(vibd_channel *ch, vib_spectrum_header *h)
-{
-    if (!ch->analysis.sensor[0] || !ch->registry || !h->has_diag)
-        return;
-    if (ch->pool) {
-        cross_check_threaded(ch, h);
-        return;
-    }
-    size_t n = vibd_channels_count(ch->registry);
-    for (size_t i = 0; i < n; i++) {
-        const vibd_channel *o = vibd_channels_at(ch->registry, i);
-        if (o == ch || !(o->fs > ch->fs) || strcmp(o->analysis.sensor, ch->analysis.sensor))
-            continue;
-        const vibd_spectrum_slot *last = vibd_channel_history_at(o, o->hist_count - 1);
-        if (!last || !last->header.npeaks)
-            continue;
-        vib_alias_cross_check(last->header.peaks, last->header.npeaks, o->fs, h->peaks,
-                              h->npeaks, h->fs, h->df, o->name, &h->diag.aliasing);
-    }
 }
 
 static const vib_diag_verdict *verdict_of(const vib_diagnostics *d, size_t kind)
@@ -498,8 +480,7 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
     ch->hist_next = (ch->hist_next + 1) % ch->hist_cap;
     if (ch->hist_count < ch->hist_cap)
         ch->hist_count++;
-    if (ch->pool)
-        snap_peaks(ch, &slot->header);
+    snap_peaks(ch, &slot->header);
     uint64_t us = 0;
     if (ch->pub && vibd_publisher_spectrum_timed(ch->pub, &slot->header, slot->payload,
                                                  res->lines * 4, ch->hbuf, ch->hbuf_cap,
@@ -509,16 +490,23 @@ static void on_result(void *ctx, const vib_analyzer_result *res)
     alerts(ch, &slot->header);
 }
 
-/* The analysis of a push, as one thread always ran it. */
-static void run_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
-                     double t_origin, double arrived, vibd_publisher *pub, char *hbuf,
-                     size_t hcap)
+/* What on_result needs during a push or a gap. */
+static void begin_run(vibd_channel *ch, double t_origin, double arrived, vibd_publisher *pub,
+                      char *hbuf, size_t hcap)
 {
     ch->w_t_origin = t_origin;
     ch->w_arrived = arrived;
     ch->hbuf = hbuf;
     ch->hbuf_cap = hcap;
     ch->pub = pub;
+}
+
+/* The analysis of a push, as one thread always ran it. */
+static void run_push(vibd_channel *ch, const double *x, size_t count, size_t stride,
+                     double t_origin, double arrived, vibd_publisher *pub, char *hbuf,
+                     size_t hcap)
+{
+    begin_run(ch, t_origin, arrived, pub, hbuf, hcap);
     vib_analyzer_push(ch->an, x, count, stride, on_result, ch);
     ch->pub = NULL;
     if (ch->damping)
@@ -528,11 +516,7 @@ static void run_push(vibd_channel *ch, const double *x, size_t count, size_t str
 static void run_gap(vibd_channel *ch, uint64_t positions, double t_origin, double arrived,
                     vibd_publisher *pub, char *hbuf, size_t hcap)
 {
-    ch->w_t_origin = t_origin;
-    ch->w_arrived = arrived;
-    ch->hbuf = hbuf;
-    ch->hbuf_cap = hcap;
-    ch->pub = pub;
+    begin_run(ch, t_origin, arrived, pub, hbuf, hcap);
     vib_analyzer_push_gap(ch->an, positions, on_result, ch);
     ch->pub = NULL;
     if (ch->damping)
@@ -760,9 +744,9 @@ static json_t *status_json(const vibd_channel *ch)
            set_u64(o, "blocks_gapped", s.blocks_gapped + now.blocks_gapped) |
            set_u64(o, "blocks_skipped", s.blocks_skipped + now.blocks_skipped) |
            set_u64(o, "blocks_skipped_missing", s.blocks_skipped + now.blocks_skipped) |
-           set_u64(o, "gap_fit_failures", s.gap_fit_failures + now.gap_fit_failures) |
            /* the name before gaps were fitted: the same count */
            set_u64(o, "blocks_skipped_nonfinite", s.blocks_skipped + now.blocks_skipped) |
+           set_u64(o, "gap_fit_failures", s.gap_fit_failures + now.gap_fit_failures) |
            set_u64(o, "nonfinite_samples", s.nonfinite_samples + now.nonfinite_samples) |
            set_u64(o, "gap_samples", s.gap_samples + now.gap_samples) |
            set_u64(o, "gaps", ch->c.gaps) |

@@ -130,8 +130,8 @@ typedef struct vibd_channel {
     uint64_t w_errors;
     double w_error_t, error_t;        /* mono s of the last of each */
     char w_last_error[VIBD_TEXT_LEN];
-    /* Rule 4 under threads: this channel's rate, sensor and latest peaks, read by
-     * other channels' workers under peaks_mu (a leaf lock). */
+    /* Rule 4: this channel's rate, sensor and latest peaks, read by other
+     * channels (on any thread) under peaks_mu (a leaf lock). */
     pthread_mutex_t peaks_mu;
     double snap_fs;
     char snap_sensor[VIB_DIAG_SENSOR_MAX + 1];
