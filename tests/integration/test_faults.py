@@ -15,6 +15,7 @@ SIGHUP with a broken file (test_daemon_signals.py)."""
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import threading
@@ -279,12 +280,15 @@ def vanished_clients(d):
     q = d.status()["query"]
     print(f"\nRSS (KiB) per 500 vanished clients: warm-up {warm}, then {after}; "
           f"replies_dropped {q['replies_dropped']}")
-    # Nothing kept per client: 3000 more clients cost less than 4 MiB over the
-    # warm-up's highest (one leaked reply each would be about 24 MiB).
+    # Nothing kept per client: over 3000 more clients the typical (median) RSS
+    # stays less than 4 MiB over the warm-up's highest (one leaked reply each
+    # would put it about 12 MiB over, and the last round 24 MiB).  The median,
+    # not the highest: glibc's arenas (libzmq's threads) swing single rounds by
+    # several MiB either way, which failed the highest about one run in six.
     # Under ASan its allocator swings by 10 MiB and more: LeakSanitizer (at
     # exit, check_clean_exit) is the leak check there.
     slack = 16384 if is_asan(d.proc.pid) else 0
-    assert max(after) - max(warm) < 4096 + slack, (warm, after)
+    assert statistics.median(after) - max(warm) < 4096 + slack, (warm, after)
     assert q["requests"] >= before["requests"] + 7000 and q["errors"] == before["errors"]
     check_unaffected(d)
 
